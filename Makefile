@@ -1,0 +1,36 @@
+# indoorgnss — build, run and test.
+#   make demo   set everything up, then run the built-in demo (synthesize, acquire, print the table)
+#   make test   set everything up, then run every test (Rust and Python)
+#   make bench  set everything up, then run the benchmarks in benchmarks/
+
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PIP    := $(VENV)/bin/pip
+
+.PHONY: setup demo test test-rust test-python bench clean
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+# Installs the package in editable mode; maturin rebuilds the Rust extension (incrementally) every time.
+setup: $(VENV)/bin/python
+	$(PIP) install --quiet --progress-bar off -e '.[test]'
+
+demo: setup
+	$(VENV)/bin/indoorgnss demo
+
+test-rust:
+	cargo test --release -p indoorgnss-core
+
+test-python: setup
+	$(PY) -m pytest
+
+test: test-rust test-python
+
+bench: setup
+	$(PY) benchmarks/run_all.py
+
+clean:
+	rm -rf target $(VENV) python/indoorgnss/*.so

@@ -1,0 +1,20 @@
+//! PyO3 bindings of indoorgnss-core: the extension module `indoorgnss._core`.
+//!
+//! Only numpy arrays and plain values cross this boundary; each function releases the GIL while
+//! the core works. One file per core module.
+
+use pyo3::prelude::*;
+
+mod acquisition;
+mod codes;
+mod samples;
+mod synth;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    codes::register(m)?;
+    samples::register(m)?;
+    synth::register(m)?;
+    acquisition::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,1 @@
+"""Statistics and theory: detection curves, error statistics, comparisons against truth."""

@@ -1,0 +1,47 @@
+"""Option parsing shared by the commands: PRN lists and the IF-input options."""
+
+from __future__ import annotations
+
+import click
+
+from indoorgnss.errors import ConfigurationError
+
+
+def parse_prn_list(text: str | None) -> list[int]:
+    """PRNs from a list such as "1,3,7-9" (default: 1 to 32)."""
+    if not text:
+        return list(range(1, 33))
+    prns: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            if "-" in part:
+                low, high = (int(x) for x in part.split("-", 1))
+                prns.extend(range(low, high + 1))
+            else:
+                prns.append(int(part))
+        except ValueError:
+            raise ConfigurationError(f"--prn: '{part}' is not a PRN or a range like 5-9") from None
+    bad = [p for p in prns if not 1 <= p <= 37]
+    if bad:
+        raise ConfigurationError(f"--prn: {bad} outside 1 to 37 (the PRNs with a C/A code)")
+    return sorted(set(prns))
+
+
+def if_input_options(function):
+    """Decorate a command with the options that say how to read an IF recording."""
+    from indoorgnss.io.ifdata import SAMPLE_FORMATS
+
+    options = [
+        click.option("--metadata", type=click.Path(dir_okay=False), help="ION GNSS SDR metadata file (.sdrx/.smfx) that describes PATH; gives rate, IF and format."),
+        click.option("--stream", "stream_id", help="Stream id in the metadata file (needed when the file holds several streams)."),
+        click.option("--fs", "fs_hz", type=float, help="Sampling rate, Hz (without --metadata)."),
+        click.option("--if", "if_hz", type=float, help="Intermediate frequency, Hz: the carrier of a zero-Doppler signal in the samples (without --metadata)."),
+        click.option("--format", "sample_format", type=click.Choice(list(SAMPLE_FORMATS)), help="Sample format (without --metadata): int8 real, int8-iq, int16-iq little-endian, float32-iq, 2bit (4 a byte, MSB first, levels ±1/±3), 1bit (8 a byte, MSB first)."),
+        click.option("--conjugate", is_flag=True, help="Conjugate complex samples (I − jQ), as PocketSDR recordings need."),
+    ]
+    for option in reversed(options):
+        function = option(function)
+    return function

@@ -1,0 +1,1 @@
+"""File formats: IF sample recordings and their ION metadata, observation files, trajectories."""

@@ -1,0 +1,55 @@
+"""Figures of an acquisition: the metric of each PRN against its threshold, and the correlation surface
+(Doppler × code delay) of the strongest satellite."""
+
+from __future__ import annotations
+
+import os
+from typing import Sequence
+
+import numpy as np
+
+from indoorgnss.io.atomic import atomic_output
+from indoorgnss.receiver.acquisition import AcquisitionResult
+
+
+def plot_acquisition(
+    results: Sequence[AcquisitionResult], strongest: AcquisitionResult, path: str | os.PathLike, title: str = ""
+) -> None:
+    """Write a PNG: bars of metric/threshold per PRN (detected in colour) and the strongest PRN's surface."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if strongest.surface is None:
+        raise ValueError("the strongest result must carry its correlation surface (keep_surface=True)")
+    figure, (bars, surface_axes) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1.1, 1]})
+    prns = [r.prn for r in results]
+    ratio = [r.metric / r.threshold for r in results]
+    colours = ["tab:green" if r.detected else "tab:gray" for r in results]
+    bars.bar(prns, ratio, color=colours)
+    bars.axhline(1.0, color="tab:red", linestyle="--", label="threshold")
+    bars.set_xlabel("PRN")
+    bars.set_ylabel("peak metric / threshold")
+    bars.set_xticks(prns)
+    bars.tick_params(axis="x", labelsize=7)
+    bars.legend(loc="upper right")
+    bars.set_title("Acquisition metric (green: detected)")
+
+    surface = np.asarray(strongest.surface, dtype=np.float64)
+    surface = surface / np.median(surface)
+    chips = np.arange(surface.shape[1]) * 1023.0 / surface.shape[1]
+    image = surface_axes.pcolormesh(chips, strongest.doppler_bins_hz, surface, shading="auto", cmap="viridis")
+    figure.colorbar(image, ax=surface_axes, label="power / median")
+    surface_axes.set_xlabel("code delay (chips)")
+    surface_axes.set_ylabel("Doppler (Hz)")
+    surface_axes.set_title(
+        f"PRN {strongest.prn}: {strongest.doppler_hz:.0f} Hz, {strongest.code_phase_chips:.1f} chips, "
+        f"{strongest.cn0_dbhz:.1f} dB-Hz"
+    )
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    with atomic_output(path) as temporary:
+        figure.savefig(temporary, dpi=110, format="png")
+    plt.close(figure)

@@ -1,0 +1,1 @@
+"""Signal synthesis: test signals now; the two-antenna indoor simulator grows here."""

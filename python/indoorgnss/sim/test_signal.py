@@ -1,0 +1,87 @@
+"""A minimal GPS L1 C/A test-signal generator (Rust `synth` module): satellites with constant Doppler,
+code delay and C/N0 in complex white Gaussian noise, with optional LNAV-rate random data bits.
+
+The noise has variance `noise_sigma`² per complex sample, so N0 = σ²/fs and each satellite's power is
+C = 10^(C/N0/10)·N0. The same seed gives the same samples, and a signal made in pieces equals the
+signal made at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from indoorgnss.errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class TestSatellite:
+    """One satellite of a test signal."""
+
+    __test__ = False  # not a pytest test class
+
+    prn: int
+    doppler_hz: float
+    code_phase_chips: float
+    """Code delay at the first sample, chips (the code epoch begins this many chips later)."""
+    cn0_dbhz: float
+    carrier_phase_rad: float = 0.0
+    with_data: bool = True
+
+
+@dataclass(frozen=True)
+class TestSignalConfig:
+    """Sampling and noise of a test signal."""
+
+    __test__ = False
+
+    fs_hz: float = 5e6
+    if_hz: float = 0.42e6
+    noise_sigma: float = 1.0
+    seed: int = 1
+
+
+def synthesize_test_signal(
+    satellites: list[TestSatellite],
+    config: TestSignalConfig = TestSignalConfig(),
+    duration_s: float = 0.01,
+    *,
+    first_sample: int = 0,
+) -> np.ndarray:
+    """Complex64 samples of `duration_s` seconds of the satellites in white noise, from `first_sample`."""
+    from indoorgnss import _core
+
+    if duration_s <= 0:
+        raise ConfigurationError(f"the duration must be positive, not {duration_s} s")
+    count = int(round(duration_s * config.fs_hz))
+    return _core.synthesize_tone(
+        np.array([s.prn for s in satellites], dtype=np.uint8),
+        np.array([s.doppler_hz for s in satellites], dtype=np.float64),
+        np.array([s.code_phase_chips for s in satellites], dtype=np.float64),
+        np.array([s.cn0_dbhz for s in satellites], dtype=np.float64),
+        np.array([s.carrier_phase_rad for s in satellites], dtype=np.float64),
+        np.array([s.with_data for s in satellites], dtype=bool),
+        float(config.fs_hz),
+        float(config.if_hz),
+        float(config.noise_sigma),
+        int(config.seed),
+        int(first_sample),
+        count,
+    )
+
+
+def random_satellites(count: int, cn0_dbhz: float, seed: int, doppler_halfwidth_hz: float = 5000.0) -> list[TestSatellite]:
+    """`count` distinct PRNs with uniformly random Doppler, code delay and carrier phase."""
+    rng = np.random.default_rng(seed)
+    prns = rng.choice(np.arange(1, 33), size=count, replace=False)
+    return [
+        TestSatellite(
+            prn=int(prn),
+            doppler_hz=float(rng.uniform(-doppler_halfwidth_hz, doppler_halfwidth_hz)),
+            code_phase_chips=float(rng.uniform(0, 1023)),
+            cn0_dbhz=cn0_dbhz,
+            carrier_phase_rad=float(rng.uniform(0, 2 * np.pi)),
+        )
+        for prn in prns
+    ]

@@ -1,0 +1,27 @@
+"""Shared fixtures: where the real recordings of ../shared/data are."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = Path(os.environ.get("INDOORGNSS_SHARED_DATA", PROJECT_ROOT.parent / "shared" / "data"))
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """The folder of real recordings; skips the test where it is absent."""
+    if not SHARED_DATA.is_dir():
+        pytest.skip(f"real data folder {SHARED_DATA} is absent (set INDOORGNSS_SHARED_DATA)")
+    return SHARED_DATA
+
+
+def shared_file(shared_data: Path, relative: str) -> Path:
+    """One file below the real data folder; skips the test where it is absent."""
+    path = shared_data / relative
+    if not path.exists():
+        pytest.skip(f"real data file {path} is absent")
+    return path
