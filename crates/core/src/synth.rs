@@ -10,7 +10,10 @@
 //! code periods (±1, from a hash of the seed, or +1 without data), and A_i² = C/N0 · N0. The noise is
 //! complex white Gaussian of variance σ² per sample (σ²/2 per component), so N0 = σ²/fs.
 
-use num_complex::Complex32;
+use num_complex::{Complex32, Complex64};
+
+/// Samples between exact restarts of the carrier phasor.
+const PHASOR_RESTART: u64 = 4096;
 
 use crate::codes::ca_code;
 use crate::constants::{CA_CODE_LENGTH, CODE_PERIODS_PER_BIT};
@@ -71,18 +74,31 @@ pub fn synthesize(
         let chips_per_sample = code_rate_for_doppler(sat.doppler_hz) / config.fs_hz;
         let cycles_per_sample = (config.if_hz + sat.doppler_hz) / config.fs_hz;
         let chips_per_bit = (CA_CODE_LENGTH * CODE_PERIODS_PER_BIT) as f64;
+        let step = Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * cycles_per_sample);
+        let mut phasor = Complex64::new(0.0, 0.0);
         for (i, value) in out.iter_mut().enumerate() {
             let n = (first_sample + i as u64) as f64;
+            let absolute = first_sample + i as u64;
+            if i == 0 || absolute % PHASOR_RESTART == 0 {
+                // Restart the rotated phasor exactly at every multiple of PHASOR_RESTART samples
+                // (f64 drift stays below 1e-12 rad) and rotate to this sample, so that a signal made
+                // in pieces equals the signal made at once, bit for bit.
+                let restart = absolute - absolute % PHASOR_RESTART;
+                let phase = 2.0 * std::f64::consts::PI * (restart as f64 * cycles_per_sample).rem_euclid(1.0)
+                    + sat.carrier_phase_rad;
+                phasor = Complex64::from_polar(amplitude, phase);
+                for _ in restart..absolute {
+                    phasor *= step;
+                }
+            }
             let chip_count = n * chips_per_sample - sat.code_phase_chips;
             let chip = chip_count.rem_euclid(CA_CODE_LENGTH as f64) as usize;
             let mut level = code[chip.min(CA_CODE_LENGTH - 1)] as f32;
             if sat.with_data {
                 level *= data_bit(config.seed, sat.prn, (chip_count / chips_per_bit).floor() as i64);
             }
-            let phase = 2.0 * std::f64::consts::PI * (n * cycles_per_sample).rem_euclid(1.0)
-                + sat.carrier_phase_rad;
-            let (sin, cos) = phase.sin_cos();
-            *value += Complex32::new((amplitude * cos) as f32, (amplitude * sin) as f32) * level;
+            *value += Complex32::new(phasor.re as f32, phasor.im as f32) * level;
+            phasor *= step;
         }
     }
     if config.noise_sigma > 0.0 {

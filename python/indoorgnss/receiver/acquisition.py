@@ -36,6 +36,10 @@ class AcquisitionSettings:
     """Doppler bin spacing, Hz; None matches it to the coherent time, 1/(2·T_coh)."""
     false_alarm_probability: float = 1e-3
     """Probability that the search of one PRN without signal declares a detection (an upper bound)."""
+    cross_correlation_gap_db: float | None = 10.0
+    """Reject a detection as the C/A cross-correlation of a stronger satellite when its C/N0 is this much
+    lower and its Doppler differs from the stronger one's by a whole kHz (within half a bin); applied
+    where bins are 100 Hz or finer (coherent 5 ms and more). None disables the check."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.coherent_ms <= 10:
@@ -94,6 +98,8 @@ class AcquisitionResult:
     doppler_bins_hz: np.ndarray = field(repr=False)
     surface: np.ndarray | None = field(default=None, repr=False)
     """Doppler bins × code delays (samples of one code period), when kept."""
+    cross_correlation_of: int | None = None
+    """The stronger PRN whose cross-correlation this peak is, when the detection was rejected as one."""
 
     def to_record(self) -> dict:
         """The result as a JSON-ready dict (without the surface)."""
@@ -104,6 +110,33 @@ class AcquisitionResult:
             if isinstance(value, float) and not math.isfinite(value):
                 record[key] = None
         return record
+
+
+CROSS_CORRELATION_MAX_STEP_HZ = 100.0
+"""Coarsest Doppler bin at which the cross-correlation check can tell a kHz multiple from chance."""
+
+
+def flag_cross_correlations(results: list[AcquisitionResult], settings: AcquisitionSettings) -> None:
+    """Mark detections that are cross-correlations of a stronger detected satellite as not detected.
+
+    C/A codes cross-correlate at up to −21 dB when their Dopplers differ by a whole number of kHz (the
+    codes' line spectra then overlap), so a strong satellite can raise a false peak for another PRN at
+    Doppler f_strong + k·1 kHz. With long coherent integration such a peak can pass the thermal-noise
+    threshold.
+    """
+    gap = settings.cross_correlation_gap_db
+    if gap is None or settings.step_hz > CROSS_CORRELATION_MAX_STEP_HZ:
+        return
+    detected = sorted((r for r in results if r.detected and math.isfinite(r.cn0_dbhz)), key=lambda r: -r.cn0_dbhz)
+    for weak in detected:
+        for strong in detected:
+            if strong.prn == weak.prn or strong.cn0_dbhz - weak.cn0_dbhz < gap or not strong.detected:
+                continue
+            difference = weak.doppler_hz - strong.doppler_hz
+            if abs(difference - 1000.0 * round(difference / 1000.0)) <= settings.step_hz / 2:
+                weak.detected = False
+                weak.cross_correlation_of = strong.prn
+                break
 
 
 def _search_columns(windows: Sequence[AssistWindow]) -> dict[str, np.ndarray]:
@@ -168,7 +201,7 @@ def acquire(
         )
     except ValueError as error:
         raise ConfigurationError(str(error)) from None
-    return [
+    results = [
         AcquisitionResult(
             prn=int(r["prn"]),
             detected=bool(r["detected"]),
@@ -185,6 +218,8 @@ def acquire(
         )
         for r in raw
     ]
+    flag_cross_correlations(results, settings)
+    return results
 
 
 def acquire_source(

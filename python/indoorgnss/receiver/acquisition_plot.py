@@ -38,11 +38,19 @@ def plot_acquisition(
 
     surface = np.asarray(strongest.surface, dtype=np.float64)
     surface = surface / np.median(surface)
-    chips = np.arange(surface.shape[1]) * 1023.0 / surface.shape[1]
-    image = surface_axes.pcolormesh(chips, strongest.doppler_bins_hz, surface, shading="auto", cmap="viridis")
-    figure.colorbar(image, ax=surface_axes, label="power / median")
+    # Max-pool the code delays to at most 600 columns so that the one-chip peak survives the drawing.
+    pool = max(1, surface.shape[1] // 600)
+    columns = surface.shape[1] // pool
+    pooled = surface[:, : columns * pool].reshape(surface.shape[0], columns, pool).max(axis=2)
+    chips = (np.arange(columns) * pool + pool / 2) * 1023.0 / surface.shape[1]
+    code_grid, doppler_grid = np.meshgrid(chips, strongest.doppler_bins_hz)
+    surface_axes.remove()
+    surface_axes = figure.add_subplot(1, 2, 2, projection="3d")
+    surface_axes.plot_surface(code_grid, doppler_grid, pooled, cmap="viridis", linewidth=0, antialiased=False,
+                              rstride=1, cstride=1)
     surface_axes.set_xlabel("code delay (chips)")
     surface_axes.set_ylabel("Doppler (Hz)")
+    surface_axes.set_zlabel("power / median")
     surface_axes.set_title(
         f"PRN {strongest.prn}: {strongest.doppler_hz:.0f} Hz, {strongest.code_phase_chips:.1f} chips, "
         f"{strongest.cn0_dbhz:.1f} dB-Hz"

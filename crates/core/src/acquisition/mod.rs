@@ -23,7 +23,7 @@ pub mod detection;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use num_complex::Complex32;
+use num_complex::{Complex32, Complex64};
 use rayon::prelude::*;
 use rustfft::{Fft, FftPlanner};
 
@@ -41,7 +41,8 @@ pub struct SearchSpace {
     pub doppler_halfwidth_hz: f64,
     /// Centre of the code-delay window in chips; `None` searches all 1023 chips.
     pub code_center_chips: Option<f64>,
-    /// Half-width of the code-delay window, chips (ignored without a centre).
+    /// Half-width of the code-delay window, chips (ignored without a centre; never less than half a
+    /// sample, so the window holds at least the delay nearest its centre).
     pub code_halfwidth_chips: f64,
 }
 
@@ -214,11 +215,13 @@ impl BlockPlan {
             .map(|window| {
                 let mut folded = vec![Complex32::new(0.0, 0.0); n];
                 for &start in window {
-                    for (i, value) in folded.iter_mut().enumerate() {
-                        let index = start + i;
-                        let cycles = (cycles_per_sample * index as f64).rem_euclid(1.0);
-                        let (sin, cos) = (-2.0 * std::f64::consts::PI * cycles).sin_cos();
-                        *value += samples[index] * Complex32::new(cos as f32, sin as f32);
+                    // A phasor rotated sample by sample (f64), started exactly at each block.
+                    let cycles = (cycles_per_sample * start as f64).rem_euclid(1.0);
+                    let mut phasor = Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles);
+                    let step = Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles_per_sample);
+                    for (value, sample) in folded.iter_mut().zip(&samples[start..start + n]) {
+                        *value += sample * Complex32::new(phasor.re as f32, phasor.im as f32);
+                        phasor *= step;
                     }
                 }
                 self.forward.process_with_scratch(&mut folded, &mut scratch);
@@ -286,7 +289,8 @@ fn lag_in_window(space: &SearchSpace, lag: usize, n: usize, samples_per_chip: f6
             if distance > n as f64 / 2.0 {
                 distance = n as f64 - distance;
             }
-            distance <= space.code_halfwidth_chips * samples_per_chip + 1e-9
+            // Never narrower than half a sample: a window always holds its nearest delay.
+            distance <= (space.code_halfwidth_chips * samples_per_chip).max(0.5) + 1e-9
         }
     }
 }
