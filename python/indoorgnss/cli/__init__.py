@@ -36,9 +36,12 @@ def main() -> None:
 def _register() -> None:
     from indoorgnss.cli.acquire import acquire
     from indoorgnss.cli.demo import demo
+    from indoorgnss.cli.positioning import position, velocity
 
     main.add_command(demo)
     main.add_command(acquire)
+    main.add_command(position)
+    main.add_command(velocity)
 
 
 _register()

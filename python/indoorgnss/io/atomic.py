@@ -23,3 +23,9 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if temporary_path.exists():
             temporary_path.unlink()
+
+
+def write_text_atomically(path: str | os.PathLike, text: str) -> None:
+    """Write text to `path` through `atomic_output`: the file appears complete or not at all."""
+    with atomic_output(path) as temporary:
+        temporary.write_text(text)

@@ -1,0 +1,3 @@
+"""GPS models: time (``time``), frames (``frames``), broadcast ephemeris records and selection
+(``ephemeris``), satellite orbits and clocks (``orbits``), ionosphere and troposphere (``atmosphere``) and
+the physical constants they share (``constants``). Pure Python and numpy; per-epoch work."""
