@@ -1,0 +1,5 @@
+//! Signal synthesis: a test-signal generator ([`tone`]) and the simulator's path synthesizer.
+
+pub mod tone;
+
+pub use tone::*;
