@@ -3,7 +3,14 @@
 Input is a subframe as ten 24-bit data words (the 30-bit words of IS-GPS-200 Figure 20-1 without their
 six parity bits, already corrected for the D30* polarity), word 1 (TLM) first. Bit numbers below are
 those of IS-GPS-200 Figure 20-1, counted 1..24 within a word. Scale factors are Tables 20-I and 20-III;
-semicircles are converted to radians with the GPS value of pi. Parity is the receiver's job.
+semicircles are converted to radians with the GPS value of pi.
+
+Parity (IS-GPS-200 20.3.5, ``indoorgnss.gnss.lnav_parity``): ``check_subframe_parity`` checks the ten
+30-bit words of a subframe, either as transmitted (data complemented after a word ending in D30 = 1) or,
+with ``corrected=True``, with the data bits already restored as u-blox RXM-SFRBX reports them (parity
+bits as transmitted). ``subframe_data_words`` turns such words into the 24-bit data words decoded here
+and refuses (``LnavParityError``) a subframe with a failing word; ``LnavAssembler.add_words30`` is the
+assembler's entry for 30-bit words, which drops and counts subframes that fail parity.
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ from dataclasses import dataclass, field
 
 from indoorgnss.gnss.constants import GPS_PI
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients
+from indoorgnss.gnss.lnav_parity import DATA_MASK, LnavParityError, decode_words, parity_bits
 from indoorgnss.gnss.time import resolve_week_rollover
 
 PREAMBLE = 0x8B
@@ -118,6 +126,39 @@ def decode_ionosphere(words: list[int]) -> KlobucharCoefficients | None:
     return KlobucharCoefficients(alpha, beta)
 
 
+def check_subframe_parity(words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False) -> list[bool]:
+    """The parity check (IS-GPS-200 Table 20-XIV, Figure 20-5) of each 30-bit word of a subframe (bit 29
+    of the int = IS-GPS-200 bit 1), D29*/D30* of word 1 given (0 at a subframe start, as word 10 of the
+    previous subframe ends in 00), those of later words taken from the word before.
+
+    ``corrected=False``: words as transmitted (D1..D24 complemented when D30* = 1). ``corrected=True``:
+    the data bits have already been restored to d1..d24 (u-blox RXM-SFRBX), only D25..D30 are raw."""
+    result = []
+    for word in words:
+        data24 = (word >> 6) & DATA_MASK
+        if not corrected and d30_star & 1:
+            data24 ^= DATA_MASK
+        result.append(parity_bits(data24, d29_star, d30_star) == word & 0x3F)
+        d29_star, d30_star = (word >> 1) & 1, word & 1
+    return result
+
+
+def subframe_data_words(words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False,
+                        check: bool = True) -> list[int]:
+    """The ten 24-bit data words (the decoders' input) of ten 30-bit words (see
+    ``check_subframe_parity``); with ``check`` a ``LnavParityError`` names the words that fail parity."""
+    if len(words) != 10:
+        raise ValueError(f"an LNAV subframe has 10 words, got {len(words)}")
+    if check:
+        passed = check_subframe_parity(words, d29_star, d30_star, corrected)
+        if not all(passed):
+            failed = [k + 1 for k, ok in enumerate(passed) if not ok]
+            raise LnavParityError(f"LNAV subframe: parity check failed in word(s) {failed}")
+    if corrected:
+        return [(word >> 6) & DATA_MASK for word in words]
+    return decode_words(words, d29_star, d30_star)
+
+
 def _full_week(reference_week: int, reference_tow_s: float, tow_s: float) -> int:
     """Week of a time of week that lies within half a week of a reference time."""
     if tow_s - reference_tow_s > 302400:
@@ -134,6 +175,18 @@ class LnavAssembler:
 
     pending: dict[int, dict[int, tuple[dict, float]]] = field(default_factory=dict)
     ionosphere: KlobucharCoefficients | None = None
+    parity_failures: int = 0  # subframes refused by add_words30
+
+    def add_words30(self, prn: int, words: list[int], receiver_week: int, d29_star: int = 0,
+                    d30_star: int = 0, corrected: bool = False) -> GpsEphemeris | None:
+        """Like ``add`` for ten 30-bit words with parity (see ``check_subframe_parity``); a subframe with
+        any word failing parity is refused (counted in ``parity_failures``, None returned)."""
+        try:
+            data = subframe_data_words(words, d29_star, d30_star, corrected)
+        except LnavParityError:
+            self.parity_failures += 1
+            return None
+        return self.add(prn, data, receiver_week)
 
     def add(self, prn: int, words: list[int], receiver_week: int) -> GpsEphemeris | None:
         """Feed one subframe of a satellite; return a new ephemeris when one completes, else None."""

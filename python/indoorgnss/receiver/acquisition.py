@@ -37,9 +37,8 @@ class AcquisitionSettings:
     false_alarm_probability: float = 1e-3
     """Probability that the search of one PRN without signal declares a detection (an upper bound)."""
     cross_correlation_gap_db: float | None = 10.0
-    """Reject a detection as the C/A cross-correlation of a stronger satellite when its C/N0 is this much
-    lower and its Doppler differs from the stronger one's by a whole kHz (within half a bin); applied
-    where bins are 100 Hz or finer (coherent 5 ms and more). None disables the check."""
+    """Check a detection for being the C/A cross-correlation of a stronger detected satellite when its
+    C/N0 is at least this much lower (`flag_cross_correlations`). None disables the check."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.coherent_ms <= 10:
@@ -112,31 +111,53 @@ class AcquisitionResult:
         return record
 
 
-CROSS_CORRELATION_MAX_STEP_HZ = 100.0
-"""Coarsest Doppler bin at which the cross-correlation check can tell a kHz multiple from chance."""
+def predicted_cross_correlation(strong: AcquisitionResult, weak: AcquisitionResult, fs_hz: float,
+                                coherent_ms: int) -> float:
+    """Normalized correlation |ρ| of the strong satellite's signal (its code at its delay and Doppler)
+    with the weak PRN's replica at the weak peak's delay and Doppler, over one coherent window."""
+    from indoorgnss import _core
+
+    count = int(round(coherent_ms * 1e-3 * fs_hz))
+    t = np.arange(count) / fs_hz
+    strong_code = _core.sample_code(strong.prn, fs_hz, -strong.code_phase_chips, 1.023e6, count)
+    weak_code = _core.sample_code(weak.prn, fs_hz, -weak.code_phase_chips, 1.023e6, count)
+    rotation = np.exp(2j * np.pi * (strong.doppler_hz - weak.doppler_hz) * t)
+    return float(np.abs(np.mean(strong_code * weak_code * rotation)))
 
 
-def flag_cross_correlations(results: list[AcquisitionResult], settings: AcquisitionSettings) -> None:
-    """Mark detections that are cross-correlations of a stronger detected satellite as not detected.
+CROSS_CORRELATION_MARGIN_DB = 10.0
+"""How far above the predicted cross-correlation power a weak peak may read and still be taken for one:
+a cross-correlation peak is also the maximum over many noisy cells, which biases its C/N0 up (measured
+2 to 9 dB above the prediction in tests/receiver/test_acquisition.py and on the CODC and IFEN
+recordings), while the genuine satellites there read 20 dB and more above it."""
 
-    C/A codes cross-correlate at up to −21 dB when their Dopplers differ by a whole number of kHz (the
-    codes' line spectra then overlap), so a strong satellite can raise a false peak for another PRN at
-    Doppler f_strong + k·1 kHz. With long coherent integration such a peak can pass the thermal-noise
-    threshold.
+
+def flag_cross_correlations(results: list[AcquisitionResult], settings: AcquisitionSettings, fs_hz: float) -> None:
+    """Mark detections that stronger detected satellites' cross-correlations explain as not detected.
+
+    C/A codes cross-correlate at up to −21 dB (most strongly when Dopplers differ by a whole kHz), so
+    strong satellites raise false peaks for other PRNs that can pass the thermal-noise threshold. For a
+    detection, every detected satellite at least `cross_correlation_gap_db` stronger contributes the
+    predicted power ρ²·C/N0_strong at the weak peak's delay and Doppler. When the weak peak's C/N0 is
+    within `CROSS_CORRELATION_MARGIN_DB` of the sum, the peak is rejected and `cross_correlation_of`
+    names the largest contributor. A genuine satellite sits at a delay unrelated to the strong ones,
+    where ρ² is far smaller.
     """
     gap = settings.cross_correlation_gap_db
-    if gap is None or settings.step_hz > CROSS_CORRELATION_MAX_STEP_HZ:
+    if gap is None:
         return
-    detected = sorted((r for r in results if r.detected and math.isfinite(r.cn0_dbhz)), key=lambda r: -r.cn0_dbhz)
+    detected = [r for r in results if r.detected and math.isfinite(r.cn0_dbhz)]
+    margin = 10.0 ** (CROSS_CORRELATION_MARGIN_DB / 10.0)
     for weak in detected:
-        for strong in detected:
-            if strong.prn == weak.prn or strong.cn0_dbhz - weak.cn0_dbhz < gap or not strong.detected:
-                continue
-            difference = weak.doppler_hz - strong.doppler_hz
-            if abs(difference - 1000.0 * round(difference / 1000.0)) <= settings.step_hz / 2:
-                weak.detected = False
-                weak.cross_correlation_of = strong.prn
-                break
+        contributions = {
+            strong.prn: predicted_cross_correlation(strong, weak, fs_hz, settings.coherent_ms) ** 2
+            * 10.0 ** (strong.cn0_dbhz / 10.0)
+            for strong in detected
+            if strong.cn0_dbhz - weak.cn0_dbhz >= gap
+        }
+        if contributions and 10.0 ** (weak.cn0_dbhz / 10.0) <= margin * sum(contributions.values()):
+            weak.detected = False
+            weak.cross_correlation_of = max(contributions, key=contributions.get)
 
 
 def _search_columns(windows: Sequence[AssistWindow]) -> dict[str, np.ndarray]:
@@ -218,7 +239,7 @@ def acquire(
         )
         for r in raw
     ]
-    flag_cross_correlations(results, settings)
+    flag_cross_correlations(results, settings, fs_hz)
     return results
 
 
