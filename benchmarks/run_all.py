@@ -17,6 +17,7 @@ BENCHMARKS = (
     ("acquisition_speed.py", ["--quick"]),
     ("acquisition_detection.py", ["--trials", "20"]),
     ("positioning_urbannav.py", []),
+    ("sim_speed.py", ["--quick"]),
 )
 
 

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 mod acquisition;
 mod codes;
 mod samples;
+mod sim;
 mod synth;
 
 #[pymodule]
@@ -15,6 +16,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     codes::register(m)?;
     samples::register(m)?;
     synth::register(m)?;
+    sim::register(m)?;
     acquisition::register(m)?;
     Ok(())
 }

@@ -37,11 +37,13 @@ def _register() -> None:
     from indoorgnss.cli.acquire import acquire
     from indoorgnss.cli.demo import demo
     from indoorgnss.cli.positioning import position, velocity
+    from indoorgnss.cli.simulate import simulate
 
     main.add_command(demo)
     main.add_command(acquire)
     main.add_command(position)
     main.add_command(velocity)
+    main.add_command(simulate)
 
 
 _register()
