@@ -268,3 +268,46 @@ def test_an_interrupted_run_keeps_its_finished_blocks(tmp_path):
 
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["completed"] is False and summary["duration_s"] == 1.0
+
+
+def test_static_antennas_measure_the_same_carrier_frequency(open_sky_run):
+    """From the samples: a 10 ms x 2 assisted search around the truth gives both static antennas'
+    carrier frequency; they agree within four standard deviations of the difference of two estimates at
+    the Cramér-Rao bound, var f = 3/(2π²·T³·C/N0)/K (a 5-m baseline changes the true Doppler by mHz)."""
+    scenario, result = open_sky_run
+    from indoorgnss.receiver.acquisition import AssistWindow
+
+    truth = truth_at_start(result)
+    settings = AcquisitionSettings(coherent_ms=10, noncoherent=2, cross_correlation_gap_db=None)
+    measured = {}
+    for antenna in ("reference", "rover"):
+        rows = truth[truth.antenna == antenna]
+        windows = [AssistWindow(int(r.prn), float(r.doppler_hz), 200.0) for r in rows.itertuples()]
+        source = open_if(result.files["metadata"], stream=antenna)
+        measured[antenna] = {r.prn: r.doppler_hz for r in acquire_source(source, settings=settings, windows=windows)}
+    for prn in result.prns:
+        cn0 = 10 ** (truth[(truth.antenna == "rover") & (truth.prn == prn)]["cn0_dbhz"].iloc[0] / 10)
+        sigma_hz = np.sqrt(3.0 / (2 * np.pi**2 * 0.01**3 * cn0) / 2)
+        assert abs(measured["rover"][prn] - measured["reference"][prn]) < 4 * np.sqrt(2) * sigma_hz, prn
+
+
+def test_a_blocked_direct_path_leaves_the_secondary_path_dominant():
+    """In the concrete building some direct paths are blocked: there the secondary path is, on average
+    over positions (both fade), the stronger, and its excess delay (metres) is what a receiver's
+    pseudorange carries; unblocked direct paths stay stronger than their secondary paths."""
+    simulator = Simulator(with_overrides(preset("navlab-static"), duration_s=1.0))
+    grid = np.stack(np.meshgrid(np.linspace(0, 3, 30), np.linspace(0, 3, 30), [0.0]), axis=-1).reshape(-1, 3)
+    blocked = unblocked = 0
+    for (antenna, prn, environment), channel in simulator.channels.items():
+        if environment != "concrete" or not channel.has_nlos:
+            continue
+        direct = np.mean(np.abs(channel.direct_gain(grid)) ** 2)
+        secondary = np.mean(np.abs(channel.nlos_gain(grid)) ** 2)
+        assert channel.nlos_excess_delay_m > 0
+        if channel.blocked:
+            assert secondary > direct, prn
+            blocked += 1
+        else:
+            assert direct > secondary, prn
+            unblocked += 1
+    assert blocked > 0 and unblocked > 0
