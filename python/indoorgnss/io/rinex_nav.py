@@ -12,6 +12,7 @@ import datetime as _dt
 from pathlib import Path
 
 from indoorgnss.errors import InputFileError
+from indoorgnss.io.rinex_common import read_version_line
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients, NavigationData
 from indoorgnss.gnss.time import gps_from_datetime
 
@@ -37,14 +38,7 @@ def _fields(line: str, start: int, path: Path, line_no: int) -> list[float]:
 
 def _read_header(lines: list[str], path: Path) -> tuple[float, str, int, NavigationData]:
     """Version, file type / system, index of the first data line, and the header's contents."""
-    if not lines or "RINEX VERSION / TYPE" not in lines[0]:
-        raise InputFileError(f"{path}: line 1: expected 'RINEX VERSION / TYPE' (not a RINEX file)")
-    try:
-        version = float(lines[0][:9])
-    except ValueError:
-        raise InputFileError(f"{path}: line 1: expected the RINEX version in columns 1-9") from None
-    file_type = lines[0][20:21].upper()
-    system = lines[0][40:41].upper() or "G"
+    version, file_type, system = read_version_line(lines, path)
     if file_type != "N":
         raise InputFileError(f"{path}: line 1: expected a navigation file (type N), found type {file_type!r}")
     if version >= 3 and system not in "GM ":

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.errors import InputFileError
+from indoorgnss.io.rinex_common import read_version_line
 from indoorgnss.gnss.time import datetime_from_gps, gps_from_datetime
 from indoorgnss.io.atomic import write_text_atomically
 from indoorgnss.io.observations import OBSERVATION_COLUMNS, observation_table
@@ -51,13 +52,8 @@ def _week_tow(year: int, month: int, day: int, hour: int, minute: int, second: f
 
 def _parse_header(lines: list[str], path: Path) -> tuple[RinexObsHeader, int]:
     """The header and the index of the first line after END OF HEADER."""
-    if not lines or "RINEX VERSION / TYPE" not in lines[0]:
-        raise InputFileError(f"{path}: line 1: expected 'RINEX VERSION / TYPE' (not a RINEX file)")
-    try:
-        version = float(lines[0][:9])
-    except ValueError:
-        raise InputFileError(f"{path}: line 1: expected the RINEX version in columns 1-9") from None
-    if lines[0][20:21].upper() != "O":
+    version, file_type, _ = read_version_line(lines, path)
+    if file_type != "O":
         raise InputFileError(f"{path}: line 1: expected an observation file (type O), found {lines[0][20:21]!r}")
     if not (2.0 <= version < 4.0):
         raise InputFileError(f"{path}: line 1: RINEX version {version} is not supported (expected 2.11 or 3.0x)")
