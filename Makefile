@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 
-.PHONY: setup demo test test-rust test-python bench clean
+.PHONY: setup demo test test-rust test-python bench peers clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,7 +29,14 @@ test-python: setup
 
 test: test-rust test-python
 
-bench: setup
+# RTKLIB (Debian package rtklib) is the peer of the positioning benchmark; it is optional and skipped
+# with a message where it cannot be installed.
+peers:
+	command -v rnx2rtkp >/dev/null 2>&1 || (command -v apt-get >/dev/null 2>&1 && \
+		(apt-get install -y -qq rtklib >/dev/null 2>&1 || (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq rtklib >/dev/null 2>&1))) || \
+		echo "rtklib not installed: the positioning benchmark runs without its RTKLIB row"
+
+bench: setup peers
 	$(PY) benchmarks/run_all.py
 
 clean:
