@@ -311,3 +311,36 @@ def test_a_blocked_direct_path_leaves_the_secondary_path_dominant():
             assert direct > secondary, prn
             unblocked += 1
     assert blocked > 0 and unblocked > 0
+
+
+def test_a_receiver_decoding_the_bits_solves_the_truth_position(open_sky_run):
+    """End to end through the receiver's own models: the ephemerides decoded from the simulated LNAV bits
+    and the truth pseudoranges give, by least squares, the reference antenna's truth position within
+    1 cm (the simulator and the receiver share orbits, clocks, Klobuchar and Saastamoinen models, so
+    only interpolation and f64 rounding remain: the review measured 0.7 mm)."""
+    import math
+
+    from indoorgnss.gnss.ephemeris import NavigationData
+    from indoorgnss.gnss.frames import geodetic_to_ecef
+    from indoorgnss.positioning.epochs import solve_table
+    from indoorgnss.positioning.wls import SolverConfig
+
+    scenario, result = open_sky_run
+    simulator = Simulator(with_overrides(scenario, duration_s=36.0))  # a whole frame of bits to decode
+    decoded = []
+    for sat in simulator.satellites:
+        logic = ((1 - sat.bits) // 2).astype(int)
+        start = (-sat.bits_first_index) % 300
+        assembler, ephemeris = LnavAssembler(), None
+        for first in range(start, len(logic) - 299, 300):
+            words = [int("".join(map(str, logic[first + 30 * w:first + 30 * w + 30])), 2) for w in range(10)]
+            ephemeris = assembler.add_words30(sat.prn, words, simulator.gps_week) or ephemeris
+        decoded.append(ephemeris)
+    truth = truth_at_start(result)
+    observations = truth[truth.antenna == "reference"]
+    solution = solve_table(observations, NavigationData(decoded, simulator.iono),
+                           SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=0)).iloc[0]
+    solved = geodetic_to_ecef(math.radians(solution.lat_deg), math.radians(solution.lon_deg), solution.height_m)
+    site = scenario.site
+    expected = geodetic_to_ecef(math.radians(site.lat_deg), math.radians(site.lon_deg), site.height_m)
+    assert np.linalg.norm(solved - expected) < 0.01

@@ -20,8 +20,9 @@ The search, for each PRN (or assisted window):
 4. Window k's row is rolled by the code-Doppler drift round(f/f_L1 · t_mid,k · fs) samples (t_mid,k is the
    window's middle, seconds from the first sample) and the `noncoherent` windows are summed.
 5. The peak is the largest cell at a code delay inside the window (every delay for a cold search);
-   the noise floor is the mean of every cell outside ±2 Doppler bins and ±ceil(1.5 chips) of delay
-   around the peak; the noise law's degrees of freedom are mean²/variance of those cells, at most K
+   the noise floor is the mean of the cells of the rows outside the peak's Doppler main lobe
+   (|Δbin|·step ≤ 1/T_coh), or, where every row is inside it, of every cell farther than
+   ceil(1.5 chips) of delay from the peak; the noise law's degrees of freedom are mean²/variance of those cells, at most K
    and at least 0.5; the threshold is the Gamma(K_eff)/K_eff quantile at the per-cell false-alarm
    probability of the search's cells (bins × delays in the window).
 6. Refinement on the square root of the surface: a triangle through the peak and its two code
@@ -177,11 +178,15 @@ def evaluate_surface(
     peak_bin, peak_lag = np.unravel_index(np.argmax(np.where(in_window, surface, -np.inf)), surface.shape)
     peak = np.float64(surface[peak_bin, peak_lag])  # numpy floats: a zero floor gives inf/NaN, as in the core
 
-    exclusion = math.ceil(1.5 * samples_per_chip)
-    lag_distance = np.abs(np.arange(n) - peak_lag)
-    lag_distance = np.minimum(lag_distance, n - lag_distance)
-    near = (np.abs(np.arange(rows) - peak_bin) <= 2)[:, None] & (lag_distance <= exclusion)[None, :]
-    noise = surface[~near]
+    main_lobe_bins = math.floor(1.0 / (settings.coherent_ms * 1e-3 * settings.step_hz) + 1e-9)
+    in_main_lobe = np.abs(np.arange(rows) - peak_bin) <= main_lobe_bins
+    if not in_main_lobe.all():
+        noise = surface[~in_main_lobe]
+    else:
+        exclusion = math.ceil(1.5 * samples_per_chip)
+        lag_distance = np.abs(np.arange(n) - peak_lag)
+        lag_distance = np.minimum(lag_distance, n - lag_distance)
+        noise = surface[:, lag_distance > exclusion]
     noise_floor = np.float64(noise.mean() if noise.size else 0.0)
     noise_variance = max(float(np.mean(noise**2)) - noise_floor**2, 0.0) if noise.size else 0.0
     shape = float(noise_floor**2 / noise_variance) if noise_variance > 0 else math.inf

@@ -46,7 +46,8 @@ from indoorgnss.gnss.atmosphere import klobuchar_delay_m, troposphere_delay_m
 from indoorgnss.gnss.constants import EARTH_ROTATION_RATE_RADPS, GPS_L1_HZ, GPS_L1_WAVELENGTH_M, SPEED_OF_LIGHT_MPS
 from indoorgnss.gnss.ephemeris import GpsEphemeris, select
 from indoorgnss.gnss.frames import ecef_to_enu_matrix, ecef_to_geodetic, geodetic_to_ecef
-from indoorgnss.gnss.lnav_encode import navigation_bits
+from indoorgnss.gnss.lnav import LnavAssembler
+from indoorgnss.gnss.lnav_encode import encode_subframe, navigation_bits
 from indoorgnss.gnss.orbits import satellite_state
 from indoorgnss.io.atomic import atomic_output, write_text_atomically
 from indoorgnss.sim.channel import SatelliteChannel, make_channel, open_sky_cn0_dbhz, wind_up_cycles
@@ -88,6 +89,27 @@ class SimulationResult:
     prns: list[int]
     completed: bool
     clipped_fraction: dict[str, float] = field(default_factory=dict)
+
+
+def as_broadcast(ephemeris: GpsEphemeris, gps_week: int, tow_s: float) -> GpsEphemeris:
+    """The ephemeris as a receiver decodes it from the simulated message: subframes 1 to 3 encoded at the
+    broadcast LSBs and decoded again, so that the simulator flies exactly the orbit it transmits."""
+    assembler = LnavAssembler()
+    first = 30.0 * math.floor(tow_s / 30.0)
+    decoded = None
+    for subframe in (1, 2, 3):
+        words = encode_subframe(subframe, first + 6.0 * subframe, ephemeris)
+        decoded = assembler.add_words30(ephemeris.prn, words, gps_week) or decoded
+    if decoded is None:
+        raise ConfigurationError(f"PRN {ephemeris.prn}: its ephemeris does not survive LNAV encoding")
+    return decoded
+
+
+def split_week(gps_week: int, tow_s):
+    """(GPS week, seconds of week) with the seconds folded into [0, 604800) (arrays accepted)."""
+    tow = np.asarray(tow_s, dtype=float)
+    weeks = np.floor(tow / 604800.0).astype(np.int64)
+    return gps_week + weeks, tow - weeks * 604800.0
 
 
 class _SatelliteOrbit:
@@ -157,7 +179,8 @@ class Simulator:
         self.satellites: list[Satellite] = []
         for prn, azimuth_deg, elevation_deg in visible:
             candidates = [e for e in ephemerides if e.prn == prn]
-            ephemeris = select(candidates, self.gps_week, self.tow0_s) or candidates[0]
+            ephemeris = as_broadcast(select(candidates, self.gps_week, self.tow0_s) or candidates[0],
+                                     self.gps_week, self.tow0_s)
             bits, first = navigation_bits(ephemeris, self.iono, self.gps_week, self.chip_origin_tow_s,
                                           self.duration_s + 3.0)
             self.satellites.append(Satellite(prn, ephemeris, azimuth_deg, elevation_deg, bits, first))
@@ -219,47 +242,53 @@ class Simulator:
             pseudorange = rho + clock_m + iono + tropo
             carrier_range = rho + clock_m - iono + tropo
             open_sky = open_sky_cn0_dbhz(elevation_deg, scenario.cn0_model)
+            amplitude_open = front_end.carrier_amplitude_lsb(open_sky)
             direct = np.zeros(len(t_s), dtype=complex)
-            nlos = np.zeros(len(t_s), dtype=complex)
-            nlos_delay = np.zeros(len(t_s))
-            scale = np.zeros(len(t_s))
+            secondary = []  # (environment, complex gain, excess delay m) of each secondary path
             for j, environment in enumerate(config.environments):
                 channel = self.channels[(antenna, sat.prn, environment)]
                 w = weights[:, j]
                 if not np.any(w > 0):
                     continue
                 direct += w * channel.amplitude_scale * channel.direct_gain(trajectory.position_enu_m)
-                scale += w * channel.amplitude_scale
                 if channel.has_nlos:
-                    nlos += w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m)
-                    nlos_delay += w * channel.nlos_excess_delay_m
-            amplitude_open = front_end.carrier_amplitude_lsb(open_sky)
+                    secondary.append((environment, w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m),
+                                      channel.nlos_excess_delay_m))
             gain_phase = self._continuous_phase((antenna, sat.prn, "direct"), epochs, direct)
-            code_chips = (receive_clock_tow - pseudorange / SPEED_OF_LIGHT_MPS - self.chip_origin_tow_s) * CHIP_RATE_CPS
+            # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
+            code_chips = ((self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS) * CHIP_RATE_CPS
             carrier_cycles = -carrier_range / GPS_L1_WAVELENGTH_M + wind_up + gain_phase
             common = dict(prn=sat.prn, t0_s=float(t_s[0]), dt_s=self.track_dt_s, bits=sat.bits,
                           bits_first_index=sat.bits_first_index - self.bit_origin_index)
             tracks.append(PathTrack(code_chips=code_chips, carrier_cycles=carrier_cycles,
                                     amplitude=amplitude_open * np.abs(direct), **common))
-            has_nlos = bool(np.any(np.abs(nlos) > 0))
-            if has_nlos:
-                nlos_phase = self._continuous_phase((antenna, sat.prn, "nlos"), epochs, nlos)
+            # Each environment's secondary path keeps its own fixed excess delay; only its gain blends.
+            for environment, gain, delay_m in secondary:
+                phase = self._continuous_phase((antenna, sat.prn, "nlos", environment), epochs, gain)
                 tracks.append(PathTrack(
-                    code_chips=code_chips - nlos_delay / GPS_L1_WAVELENGTH_M * CHIP_RATE_CPS / GPS_L1_HZ,
+                    code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
                     # Its carrier phase offset is inside the secondary field's random phases.
-                    carrier_cycles=carrier_cycles - gain_phase + nlos_phase,
-                    amplitude=amplitude_open * np.abs(nlos), **common))
+                    carrier_cycles=carrier_cycles - gain_phase + phase,
+                    amplitude=amplitude_open * np.abs(gain), **common))
+            nlos_power = np.zeros(len(t_s))
+            nlos_delay = np.zeros(len(t_s))
+            for _, gain, delay_m in secondary:
+                nlos_power += np.abs(gain) ** 2
+                nlos_delay += np.abs(gain) ** 2 * delay_m
+            has_nlos = bool(secondary)
+            nlos_delay = np.divide(nlos_delay, nlos_power, out=np.zeros(len(t_s)), where=nlos_power > 0)
             doppler = -np.gradient(carrier_range, t_s) / GPS_L1_WAVELENGTH_M + np.gradient(wind_up, t_s)
             with np.errstate(divide="ignore"):
                 cn0 = open_sky + 20.0 * np.log10(np.maximum(np.abs(direct), 1e-12))
-                nlos_cn0 = open_sky + 20.0 * np.log10(np.maximum(np.abs(nlos), 1e-12))
+                nlos_cn0 = open_sky + 10.0 * np.log10(np.maximum(nlos_power, 1e-24))
             blocked = np.zeros(len(t_s), dtype=bool)
             for j, environment in enumerate(config.environments):
                 blocked |= (weights[:, j] > 0.5) & self.channels[(antenna, sat.prn, environment)].blocked
+            week, tow = split_week(self.gps_week, receive_clock_tow)
             rows.append(pd.DataFrame({
-                "t_s": t_s, "gps_week": self.gps_week, "tow_s": receive_clock_tow, "prn": sat.prn, "antenna": antenna,
+                "t_s": t_s, "gps_week": week, "tow_s": tow, "prn": sat.prn, "antenna": antenna,
                 "pseudorange_m": pseudorange, "doppler_hz": doppler, "carrier_cycles": carrier_cycles - gain_phase,
-                "cn0_dbhz": cn0, "open_sky_cn0_dbhz": open_sky, "line_of_sight": ~blocked,
+                "cn0_dbhz": cn0, "lock": True, "open_sky_cn0_dbhz": open_sky, "line_of_sight": ~blocked,
                 "excess_delay_m": np.where(has_nlos, nlos_delay, 0.0), "nlos_cn0_dbhz": np.where(has_nlos, nlos_cn0, np.nan),
                 "wind_up_cycles": wind_up, "range_m": rho, "receiver_clock_bias_m": SPEED_OF_LIGHT_MPS * clock_bias_s,
                 "receiver_clock_drift_mps": SPEED_OF_LIGHT_MPS * clock.drift_s_per_s,
@@ -359,7 +388,9 @@ def ion_metadata_xml(scenario: Scenario, files: dict[str, str]) -> str:
 
 def trajectory_table(simulator: Simulator, antenna: str, duration_s: float) -> pd.DataFrame:
     """The truth trajectory of an antenna at the truth rate over the finished duration: GPS time, geodetic
-    position, ENU velocity, attitude, angular rate and local ENU position."""
+    position, ENU velocity, attitude, angular rate and local ENU position. (The signals are made with
+    the antenna where the trajectory puts it at receiver-clock time; the receiver clock leads GPS time
+    by its bias, 100 µs by default, which moves a walking antenna by 0.1 mm.)"""
     trajectory = simulator.trajectories[antenna]
     keep = trajectory.t_s <= duration_s + 1e-9
     t = trajectory.t_s[keep]
@@ -369,8 +400,9 @@ def trajectory_table(simulator: Simulator, antenna: str, duration_s: float) -> p
     rate = trajectory.angular_rate_body_radps[keep]
     velocity = trajectory.velocity_enu_mps[keep]
     position = trajectory.position_enu_m[keep]
+    week, tow = split_week(simulator.gps_week, simulator.tow0_s + t)
     return pd.DataFrame({
-        "antenna": antenna, "t_s": t, "gps_week": simulator.gps_week, "tow_s": simulator.tow0_s + t,
+        "antenna": antenna, "t_s": t, "gps_week": week, "tow_s": tow,
         "lat_deg": np.degrees(lat), "lon_deg": np.degrees(lon), "height_m": height,
         "ve_mps": velocity[:, 0], "vn_mps": velocity[:, 1], "vu_mps": velocity[:, 2],
         "roll_deg": attitude[:, 0], "pitch_deg": attitude[:, 1], "yaw_deg": attitude[:, 2],

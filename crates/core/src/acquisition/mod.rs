@@ -295,8 +295,8 @@ fn lag_in_window(space: &SearchSpace, lag: usize, n: usize, samples_per_chip: f6
     }
 }
 
-/// Peak offset of three samples of a triangle of half-width `width` (samples): exact for a
-/// noise-free triangle, clamped to ±0.5.
+/// Peak offset of three samples of a triangle correlation (on √S): exact for a noise-free triangle
+/// wider than 1.5 samples (more than 1.5 samples per chip), clamped to ±0.5.
 fn triangle_peak_offset(left: f64, centre: f64, right: f64) -> f64 {
     let denominator = 2.0 * (centre - left.min(right));
     if denominator <= 0.0 {
@@ -336,14 +336,22 @@ fn evaluate_surface(
     }
     let (peak_bin, peak_lag, peak_value) = peak;
 
-    // Noise floor: every cell except those within 2 bins and 1.5 chips of the peak.
+    // Noise floor: the cells of the rows outside the peak's Doppler main lobe (|Δf| ≤ 1/T_coh), whose
+    // own code sidelobes would otherwise raise the floor and the variance of a strong signal's search;
+    // where every row lies inside the main lobe (a narrow assisted search), every cell farther than
+    // 1.5 chips from the peak delay.
+    let main_lobe_bins = (1.0 / (config.coherent_ms as f64 * 1e-3 * config.doppler_step()) + 1e-9).floor() as usize;
+    let far_rows = (0..bins.len()).filter(|bin| bin.abs_diff(peak_bin) > main_lobe_bins).count();
     let exclusion = (1.5 * samples_per_chip).ceil() as usize;
     let (mut noise_sum, mut noise_square_sum, mut noise_count) = (0.0f64, 0.0f64, 0usize);
     for (bin, row) in surface.chunks(n).enumerate() {
-        let near_bin = bin.abs_diff(peak_bin) <= 2;
+        let in_main_lobe = bin.abs_diff(peak_bin) <= main_lobe_bins;
+        if far_rows > 0 && in_main_lobe {
+            continue;
+        }
         for (lag, &value) in row.iter().enumerate() {
             let lag_distance = lag.abs_diff(peak_lag).min(n - lag.abs_diff(peak_lag));
-            if !(near_bin && lag_distance <= exclusion) {
+            if far_rows > 0 || lag_distance > exclusion {
                 noise_sum += value as f64;
                 noise_square_sum += (value as f64).powi(2);
                 noise_count += 1;
