@@ -12,3 +12,4 @@ pub mod replica;
 pub mod rng;
 pub mod samples;
 pub mod synth;
+pub mod tracking;

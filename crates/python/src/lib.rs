@@ -10,6 +10,7 @@ mod codes;
 mod samples;
 mod sim;
 mod synth;
+mod tracking;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -18,5 +19,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     synth::register(m)?;
     sim::register(m)?;
     acquisition::register(m)?;
+    tracking::register(m)?;
     Ok(())
 }

@@ -43,7 +43,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.gnss.atmosphere import klobuchar_delay_m, troposphere_delay_m
-from indoorgnss.gnss.constants import EARTH_ROTATION_RATE_RADPS, GPS_L1_HZ, GPS_L1_WAVELENGTH_M, SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import EARTH_ROTATION_RATE_RADPS, GPS_L1_WAVELENGTH_M, SPEED_OF_LIGHT_MPS
 from indoorgnss.gnss.ephemeris import GpsEphemeris, select
 from indoorgnss.gnss.frames import ecef_to_enu_matrix, ecef_to_geodetic, geodetic_to_ecef
 from indoorgnss.gnss.lnav import LnavAssembler

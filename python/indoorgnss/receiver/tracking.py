@@ -1,0 +1,195 @@
+"""Tracking of GPS L1 C/A signals: the Python front of the Rust tracking channel (issue 5).
+
+Each channel (`indoorgnss._core.TrackingChannel`) runs an FLL-assisted PLL and a carrier-aided DLL on
+early/prompt/late correlators, with a table-driven state machine (pull-in → FLL → FLL+PLL → PLL, and
+lost), bit synchronization (1-ms integrations until then, up to 20 ms after), phase and frequency lock
+indicators and a C/N0 estimate (docs/tracking.md). `track` feeds blocks of samples to one channel per
+detected satellite and returns one DataFrame per PRN, one row per integration; a channel that loses
+lock is reacquired by an assisted search around its predicted Doppler and code delay.
+
+Code phase convention (as in acquisition): the code delay is the number of chips after the first sample
+at which a C/A code epoch begins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from indoorgnss.errors import ConfigurationError
+
+STATE_NAMES = {0: "pull-in", 1: "fll", 2: "fll+pll", 3: "pll", 4: "lost"}
+"""The `state` column's codes."""
+STATE_PLL = 3
+STATE_LOST = 4
+
+
+@dataclass(frozen=True)
+class TrackingConfig:
+    """Parameters of a tracking channel. Defaults: thesis Table 5.1 (the standard GSNRx receiver: FLL
+    order 2 with 8 Hz, PLL order 3 with 15 Hz, at most 20 ms of coherent integration) and a carrier-aided
+    first-order DLL of 2 Hz. Durations in ms, bandwidths in Hz (one-sided noise bandwidth)."""
+
+    fll_order: int = 2
+    fll_bandwidth_hz: float = 8.0
+    pll_order: int = 3
+    pll_bandwidth_hz: float = 15.0
+    dll_order: int = 1
+    dll_bandwidth_hz: float = 2.0
+    fll_assist_bandwidth_hz: float = 0.5
+    """FLL bandwidth in the FLL+PLL state: a narrower assist once the PLL is closed (an 8-Hz FLL on 1-ms
+    prompts adds ≈10 Hz rms of frequency noise at 35 dB-Hz, which keeps the PLL from locking)."""
+    pullin_fll_bandwidth_hz: float = 10.0
+    """FLL bandwidth of the pull-in state (intra-code-period discriminator, range ±1 kHz)."""
+    pullin_dll_bandwidth_hz: float = 5.0
+    pullin_ms: int = 200
+    fll_min_ms: int = 500
+    fll_lock_hold_ms: int = 100
+    fll_timeout_ms: int = 5000
+    """Time in FLL or FLL+PLL without reaching the next state after which lock is declared lost."""
+    fli_lock_threshold: float = 0.9
+    """SNR-compensated frequency lock indicator for FLL → FLL+PLL."""
+    fli_loss_threshold: float = 0.7
+    pli_lock_threshold: float = 0.7
+    """SNR-compensated phase lock indicator (cos 2φ) for FLL+PLL → PLL."""
+    pli_loss_threshold: float = 0.3
+    pll_lock_hold_ms: int = 100
+    loss_hold_ms: int = 200
+    cn0_lost_dbhz: float = 20.0
+    """C/N0 estimate below which (for `lost_hold_ms`) the channel declares loss of lock."""
+    lost_hold_ms: int = 100
+    correlator_offset_chips: float = 0.5
+    """Early and late correlators this far from the prompt (0.5: early-minus-late spacing 1 chip)."""
+    coherent_ms: int = 20
+    """Coherent integration after bit synchronization, ms (1, 2, 4, 5, 10 or 20)."""
+    bit_sync_bits: int = 50
+    """Data bits (20 ms each) of 1-ms sign-change histogram per bit-synchronization attempt."""
+    costas: bool = True
+    dll_discriminator: str = "envelope"
+    """'envelope' ((|E|−|L|)/(|E|+|L|)) or 'power' ((|E|²−|L|²)/(|E|²+|L|²)), both normalized."""
+    indicator_time_ms: float = 100.0
+    """Time constant of the lock-indicator smoothing."""
+    cn0_window_ms: int = 1000
+    """Window of the C/N0 estimators (M2M4 before bit sync, NWPR on bit-aligned 20-ms blocks after)."""
+
+    def __post_init__(self) -> None:
+        if self.dll_discriminator not in ("envelope", "power"):
+            raise ConfigurationError(f"dll_discriminator must be 'envelope' or 'power', not {self.dll_discriminator!r}")
+        if self.coherent_ms not in (1, 2, 4, 5, 10, 20):
+            raise ConfigurationError(f"coherent_ms must divide 20 (1, 2, 4, 5, 10 or 20), not {self.coherent_ms}")
+
+    def to_core(self) -> dict:
+        """The fields as the Rust channel takes them."""
+        return asdict(self)
+
+
+def new_channel(prn: int, fs_hz: float, if_hz: float, doppler_hz: float, code_phase_chips: float,
+                config: TrackingConfig = TrackingConfig()):
+    """A Rust tracking channel for `prn` started from an acquisition's Doppler and code delay (relative to
+    the first sample fed to it)."""
+    from indoorgnss import _core
+
+    try:
+        return _core.TrackingChannel(int(prn), float(fs_hz), float(if_hz), float(doppler_hz),
+                                     float(code_phase_chips), config.to_core())
+    except (ValueError, KeyError) as error:
+        raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
+
+
+def records_to_frame(prn: int, columns: Sequence[dict], fs_hz: float):
+    """One DataFrame from the dicts of arrays that `TrackingChannel.process` returned."""
+    import pandas as pd
+
+    columns = [c for c in columns if len(c["epoch_sample"])]
+    if not columns:
+        return pd.DataFrame()
+    data = {k: np.concatenate([c[k] for c in columns]) for k in columns[0]}
+    frame = pd.DataFrame(data)
+    frame.insert(0, "prn", prn)
+    # Receiver time of the code epoch that ended each integration, s (fractional sample).
+    frame.insert(1, "time_s", (frame["epoch_sample"] - frame["code_phase_chips"] * fs_hz / frame["code_rate_cps"]) / fs_hz)
+    frame["state_name"] = frame["state"].map(STATE_NAMES)
+    return frame
+
+
+def _reader(source_or_samples, start_sample: int, fs_hz: float):
+    if hasattr(source_or_samples, "read_samples"):
+        total = int(source_or_samples.sample_count)
+        return (lambda first, count: source_or_samples.read_samples(first, count)), total
+    samples = np.asarray(source_or_samples)
+    if samples.ndim != 1:
+        raise ConfigurationError(f"samples must be one-dimensional, not of shape {samples.shape}")
+    if not np.iscomplexobj(samples):
+        samples = samples.astype(np.complex64)
+    return (lambda first, count: np.ascontiguousarray(samples[first:first + count], dtype=np.complex64)), samples.size
+
+
+def track(
+    source_or_samples,
+    fs_hz: float | None,
+    if_hz: float | None,
+    acquisition_results: Iterable,
+    duration_s: float | None = None,
+    config: TrackingConfig = TrackingConfig(),
+    *,
+    start_sample: int = 0,
+    block_s: float = 0.1,
+    reacquire: bool = True,
+    reacquire_interval_s: float = 0.5,
+    reacquire_doppler_halfwidth_hz: float = 500.0,
+    reacquire_code_halfwidth_chips: float = 5.0,
+) -> dict:
+    """Track every detected satellite of `acquisition_results` (AcquisitionResult objects, or dicts
+    with prn, doppler_hz, code_phase_chips and optionally detected), whose code delays refer to sample
+    `start_sample`, over `duration_s` seconds (to the end if None) of an IfSource or a complex array.
+
+    Returns {prn: DataFrame} with one row per integration: the output fields of the Rust channel
+    (epoch_sample, code_phase_chips, code_rate_cps, carrier_cycles, doppler_hz, prompt_i, prompt_q,
+    early_power, late_power, pli, fli, pli_compensated, fli_compensated, cn0_dbhz, state, bit_sync,
+    integration_ms, ms_index and the discriminator outputs), plus prn, time_s (receiver time of the
+    code epoch, s) and state_name. A channel in the lost state is reacquired (assisted search around
+    its prediction, at most every `reacquire_interval_s`) when `reacquire` is set.
+    """
+    from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
+
+    if hasattr(source_or_samples, "read_samples"):
+        fs_hz = source_or_samples.fs_hz if fs_hz is None else fs_hz
+        if_hz = source_or_samples.if_hz if if_hz is None else if_hz
+    if fs_hz is None or if_hz is None:
+        raise ConfigurationError("track needs fs_hz and if_hz for an array of samples")
+    if not block_s > 0:
+        raise ConfigurationError(f"block_s must be positive, not {block_s}")
+    read, total = _reader(source_or_samples, start_sample, fs_hz)
+    stop = total if duration_s is None else min(total, start_sample + int(round(duration_s * fs_hz)))
+    if start_sample < 0 or start_sample >= stop:
+        raise ConfigurationError(f"nothing to track: samples {start_sample} to {stop}")
+
+    channels = {}
+    for r in acquisition_results:
+        get = (lambda k, d=None: r.get(k, d)) if isinstance(r, dict) else (lambda k, d=None: getattr(r, k, d))
+        if not get("detected", True):
+            continue
+        prn = int(get("prn"))
+        channels[prn] = new_channel(prn, fs_hz, if_hz, get("doppler_hz"), get("code_phase_chips"), config)
+    outputs = {prn: [] for prn in channels}
+    last_attempt = {prn: -np.inf for prn in channels}
+    search = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=reacquire_doppler_halfwidth_hz)
+    step = max(1, int(round(block_s * fs_hz)))
+    for first in range(start_sample, stop, step):
+        block = read(first, min(step, stop - first))
+        for prn, channel in channels.items():
+            if (reacquire and channel.state == STATE_LOST and block.size >= search.duration_s * fs_hz
+                    and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s):
+                last_attempt[prn] = first
+                code, doppler = channel.predict(first)
+                window = AssistWindow(prn, doppler, reacquire_doppler_halfwidth_hz, code, reacquire_code_halfwidth_chips)
+                result = acquire(block, fs_hz, if_hz, settings=search, windows=[window], threads=1)[0]
+                if result.detected:
+                    channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
+            try:
+                outputs[prn].append(channel.process(block, first))
+            except ValueError as error:
+                raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
+    return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}
