@@ -17,6 +17,8 @@ BENCHMARKS = (
     ("acquisition_speed.py", ["--quick"]),
     ("acquisition_detection.py", ["--trials", "20"]),
     ("positioning_urbannav.py", []),
+    ("simulator_speed.py", ["--seconds", "2"]),
+    ("tracking_speed.py", ["--seconds", "1"]),
     ("sim_speed.py", ["--quick"]),
 )
 
