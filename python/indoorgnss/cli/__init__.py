@@ -38,12 +38,14 @@ def _register() -> None:
     from indoorgnss.cli.demo import demo
     from indoorgnss.cli.positioning import position, velocity
     from indoorgnss.cli.simulate import simulate
+    from indoorgnss.cli.track import track
 
     main.add_command(demo)
     main.add_command(acquire)
     main.add_command(position)
     main.add_command(velocity)
     main.add_command(simulate)
+    main.add_command(track)
 
 
 _register()

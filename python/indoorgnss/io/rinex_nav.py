@@ -150,3 +150,45 @@ def read_rinex_nav(path: str | Path) -> NavigationData:
         nav.ephemerides.append(_ephemeris(prn, toc, clock, orbit))
         index += 1 + n_lines if orbit_line_present(lines, index + 7) else n_lines  # line 8 may be missing
     return nav
+
+
+def _nav_field(value: float) -> str:
+    """A RINEX 3 navigation field: 19 characters, 12 decimals, exponent letter E."""
+    return f"{value:19.12E}"
+
+
+def format_rinex3_nav(ephemerides: list[GpsEphemeris], ionosphere: KlobucharCoefficients | None = None,
+                      program: str = "indoorgnss") -> str:
+    """The text of a RINEX 3.05 GPS navigation file with these ephemerides (and the Klobuchar
+    coefficients in IONOSPHERIC CORR GPSA/GPSB), in time order."""
+    from indoorgnss.gnss.time import datetime_from_gps
+
+    def header(text: str, label: str) -> str:
+        return f"{text:<60}{label}"
+
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%d %H%M%S UTC")
+    lines = [header("     3.05           N: GNSS NAV DATA    G: GPS", "RINEX VERSION / TYPE"),
+             header(f"{program:<20}{'':<20}{now}", "PGM / RUN BY / DATE")]
+    if ionosphere is not None:
+        lines.append(header("GPSA " + "".join(f"{v:12.4E}" for v in ionosphere.alpha), "IONOSPHERIC CORR"))
+        lines.append(header("GPSB " + "".join(f"{v:12.4E}" for v in ionosphere.beta), "IONOSPHERIC CORR"))
+    lines.append(header("", "END OF HEADER"))
+    for e in sorted(ephemerides, key=lambda e: (e.toc_week, e.toc_s, e.prn)):
+        toc = datetime_from_gps(e.toc_week, e.toc_s)
+        transmit = e.transmit_tow_s if e.transmit_tow_s is not None else e.toe_s
+        rows = [
+            (e.iode, e.crs_m, e.delta_n_radps, e.m0_rad), (e.cuc_rad, e.e, e.cus_rad, e.sqrt_a_sqrtm),
+            (e.toe_s, e.cic_rad, e.omega0_rad, e.cis_rad), (e.i0_rad, e.crc_m, e.omega_rad, e.omega_dot_radps),
+            (e.idot_radps, 1.0, e.week, 0.0), (e.ura_m, e.health, e.tgd_s, e.iodc), (transmit, e.fit_interval_h),
+        ]
+        lines.append(f"G{e.prn:02d} {toc:%Y %m %d %H %M %S}" + "".join(_nav_field(v) for v in (e.af0_s, e.af1_sps, e.af2_sps2)))
+        lines += ["    " + "".join(_nav_field(v) for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_rinex_nav(ephemerides: list[GpsEphemeris], path: str | Path,
+                    ionosphere: KlobucharCoefficients | None = None) -> None:
+    """Write a RINEX 3.05 GPS navigation file (atomic)."""
+    from indoorgnss.io.atomic import write_text_atomically
+
+    write_text_atomically(path, format_rinex3_nav(ephemerides, ionosphere))

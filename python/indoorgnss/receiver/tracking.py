@@ -140,6 +140,7 @@ def track(
     reacquire_interval_s: float = 0.5,
     reacquire_doppler_halfwidth_hz: float = 500.0,
     reacquire_code_halfwidth_chips: float = 5.0,
+    progress=None,
 ) -> dict:
     """Track every detected satellite of `acquisition_results` (AcquisitionResult objects, or dicts
     with prn, doppler_hz, code_phase_chips and optionally detected), whose code delays refer to sample
@@ -150,7 +151,8 @@ def track(
     early_power, late_power, pli, fli, pli_compensated, fli_compensated, cn0_dbhz, state, bit_sync,
     integration_ms, ms_index and the discriminator outputs), plus prn, time_s (receiver time of the
     code epoch, s) and state_name. A channel in the lost state is reacquired (assisted search around
-    its prediction, at most every `reacquire_interval_s`) when `reacquire` is set.
+    its prediction, at most every `reacquire_interval_s`) when `reacquire` is set. `progress(done_s,
+    total_s)` is called after every block.
     """
     from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
 
@@ -192,4 +194,6 @@ def track(
                 outputs[prn].append(channel.process(block, first))
             except ValueError as error:
                 raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
+        if progress is not None:
+            progress((first + block.size - start_sample) / fs_hz, (stop - start_sample) / fs_hz)
     return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}

@@ -23,6 +23,7 @@ The Rust engine (`sim.paths`) turns the tracks into samples with thermal noise; 
 with the front end's gain. Outputs in the folder: `reference.dat`, `rover.dat` (interleaved I/Q,
 little-endian), `simulation.sdrx` (ION GNSS SDR metadata of both streams), `truth_observations.csv`
 (one row per epoch, PRN and antenna), `truth_trajectory.csv` (both antennas at the truth rate),
+`navigation.rnx` (RINEX 3.05 navigation file of the simulated satellites' broadcast ephemerides),
 `scenario.toml` (the resolved scenario), `summary.json`. The same scenario and seed give the same bytes.
 Interrupted, the run keeps the whole blocks it finished, with metadata and truth for them.
 """
@@ -50,6 +51,7 @@ from indoorgnss.gnss.lnav import LnavAssembler
 from indoorgnss.gnss.lnav_encode import encode_subframe, navigation_bits
 from indoorgnss.gnss.orbits import satellite_state
 from indoorgnss.io.atomic import atomic_output, write_text_atomically
+from indoorgnss.io.rinex_nav import write_rinex_nav
 from indoorgnss.sim.channel import SatelliteChannel, make_channel, open_sky_cn0_dbhz, wind_up_cycles
 from indoorgnss.sim.constellation import load_ephemerides, visible_satellites
 from indoorgnss.sim.motion import Trajectory, simulate_motion
@@ -490,10 +492,12 @@ def _write_truth(simulator: Simulator, out: Path, names: dict[str, str], truth_b
                  duration_s: float, clipped: dict[str, float], samples: int, completed: bool) -> dict[str, Path]:
     """Write the metadata, truth tables, resolved scenario and summary of the finished duration."""
     scenario = simulator.scenario
-    files = {"metadata": out / "simulation.sdrx", "truth_observations": out / "truth_observations.csv",
+    files = {"metadata": out / "simulation.sdrx", "navigation": out / "navigation.rnx",
+             "truth_observations": out / "truth_observations.csv",
              "truth_trajectory": out / "truth_trajectory.csv", "scenario": out / "scenario.toml",
              "summary": out / "summary.json"}
     write_text_atomically(files["metadata"], ion_metadata_xml(scenario, names))
+    write_rinex_nav([s.ephemeris for s in simulator.satellites], files["navigation"], simulator.iono)
     observations = pd.concat(truth_blocks, ignore_index=True).sort_values(["t_s", "antenna", "prn"], kind="stable")
     with atomic_output(files["truth_observations"]) as temporary:
         observations.drop(columns=["t_s"]).to_csv(temporary, index=False, float_format="%.12g")

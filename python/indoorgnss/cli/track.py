@@ -1,0 +1,75 @@
+"""`indoorgnss track`: the standard receiver from IF samples to observations and positions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from indoorgnss.cli.options import if_input_options
+
+
+@click.command()
+@click.argument("path", type=click.Path(dir_okay=False))
+@if_input_options
+@click.option("--nav", "nav_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="RINEX navigation file [default: the ephemerides decoded from the signals, which needs about 30 s].")
+@click.option("--duration", "duration_s", type=float, default=None, help="Seconds of the recording to process [default: all].")
+@click.option("--rate", "rate_hz", type=float, default=10.0, show_default=True, help="Observation and PVT rate, Hz.")
+@click.option("--weighting", type=click.Choice(["identical", "elevation", "cn0"]), default="identical", show_default=True,
+              help="Weighting model of the position solution (thesis Eq 5-2, 5-4, 5-6).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (created if missing).")
+@click.option("--no-plots", is_flag=True, help="Skip the per-channel tracking plots.")
+def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav_path, duration_s, rate_hz, weighting,
+          out_dir, no_plots):
+    """Acquire, track, decode and solve: the standard GPS L1 C/A receiver on the IF recording PATH.
+
+    Writes to --out: observations.csv and observations.rnx (RINEX 3.05: pseudorange, carrier phase,
+    Doppler, C/N0 at --rate), pvt.csv (position, velocity, clock, DOPs per epoch), pvt.kml, pvt.geojson,
+    pvt.nmea (GGA), acquisition.csv, and tracking_PRNnn.png per channel (C/N0, Doppler, state, prompt I/Q).
+    """
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from indoorgnss.io.atomic import atomic_output
+    from indoorgnss.io.ifdata import open_if
+    from indoorgnss.io.rinex_nav import read_rinex_nav
+    from indoorgnss.io.rinex_obs import write_rinex_obs
+    from indoorgnss.io.trajectory import write_trajectory_csv
+    from indoorgnss.io.trajectory_formats import write_geojson, write_kml, write_nmea
+    from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
+    from indoorgnss.positioning.wls import SolverConfig
+    from indoorgnss.receiver.pipeline import run_receiver
+
+    source = open_if(path, fs_hz=fs_hz, if_hz=if_hz, sample_format=sample_format, conjugate=conjugate,
+                     metadata=metadata, stream=stream_id)
+    navigation = read_rinex_nav(nav_path) if nav_path else None
+    solver = SolverConfig(weighting=WeightingConfig(model=WeightingModel(weighting)), cn0_mask_dbhz=None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    total = source.duration_s if duration_s is None else min(duration_s, source.duration_s)
+    with Progress(TextColumn("[bold]tracking[/]"), BarColumn(), TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+                  TimeRemainingColumn(), transient=True) as progress:
+        task = progress.add_task("track", total=total)
+        run = run_receiver(source, navigation=navigation, duration_s=duration_s, solver=solver,
+                           observation_rate_hz=rate_hz, progress=lambda done, _: progress.update(task, completed=done))
+    import pandas as pd
+
+    with atomic_output(out / "acquisition.csv") as temporary:
+        pd.DataFrame([r.to_record() for r in run.acquisition]).to_csv(temporary, index=False)
+    with atomic_output(out / "observations.csv") as temporary:
+        run.observations.to_csv(temporary, index=False, float_format="%.12g")
+    if not run.observations.empty:
+        write_rinex_obs(run.observations, out / "observations.rnx")
+    if not run.pvt.empty:
+        write_trajectory_csv(run.pvt, out / "pvt.csv")
+        write_kml(run.pvt, out / "pvt.kml", name=Path(path).name)
+        write_geojson(run.pvt, out / "pvt.geojson")
+        write_nmea(run.pvt, out / "pvt.nmea")
+    if not no_plots:
+        from indoorgnss.receiver.tracking_plot import plot_channel
+
+        for prn, frame in run.tracks.items():
+            plot_channel(frame, out / f"tracking_PRN{prn:02d}.png", title=f"{Path(path).name}: PRN {prn}")
+    solved = int((run.pvt["status"] == "ok").sum()) if not run.pvt.empty else 0
+    click.echo(f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
+               f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}")

@@ -1,0 +1,90 @@
+"""The standard receiver end to end on a simulated open-sky recording: IF samples → acquisition →
+tracking → frame synchronization → observables → positions, and the `indoorgnss track` command."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from indoorgnss.cli import main
+from indoorgnss.gnss.frames import geodetic_to_ecef
+from indoorgnss.io.ifdata import open_if
+from indoorgnss.io.rinex_nav import read_rinex_nav
+from indoorgnss.positioning.wls import SolverConfig
+from indoorgnss.receiver.pipeline import run_receiver
+from indoorgnss.sim.presets import preset
+from indoorgnss.sim.scenario import with_overrides
+from indoorgnss.sim.simulate import simulate
+
+CHIP_M = 299_792_458.0 / 1.023e6
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """14 s of the open-sky preset: one complete subframe after bit synchronization (t = 6 to 12 s)."""
+    out = tmp_path_factory.mktemp("receiver")
+    scenario = with_overrides(preset("open-sky-static"), duration_s=14.0)
+    return scenario, simulate(scenario, out)
+
+
+@pytest.fixture(scope="module")
+def run(simulated):
+    scenario, result = simulated
+    source = open_if(result.files["metadata"], stream="reference")
+    navigation = read_rinex_nav(result.files["navigation"])
+    return run_receiver(source, navigation=navigation, solver=SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=0))
+
+
+def test_every_satellite_is_tracked_and_timed(simulated, run):
+    scenario, result = simulated
+    assert sorted(run.tracks) == sorted(result.prns)
+    assert set(run.observations["prn"]) == set(result.prns)
+    assert all(frame["state_name"].iloc[-1] == "pll" for frame in run.tracks.values())
+
+
+def test_pseudoranges_match_the_truth_within_the_code_loop_noise(simulated, run):
+    """After removing the common receiver clock, each satellite's pseudorange error has a mean under 1 m
+    and an RMS within three times the DLL's thermal noise, λc·sqrt(B_n·d/(2·C/N0)) (B_n 2 Hz, d 0.5
+    chip), plus 0.5 m."""
+    scenario, result = simulated
+    truth = pd.read_csv(result.files["truth_observations"])
+    truth = truth[truth.antenna == "reference"].copy()
+    truth["t"] = np.round(truth.tow_s - truth.tow_s.min(), 3)  # the truth starts at the first sample
+    observations = run.observations.assign(t=np.round(run.observations.receiver_time_s, 3))
+    merged = observations.merge(truth[["t", "prn", "pseudorange_m", "cn0_dbhz"]], on=["t", "prn"], suffixes=("", "_true"))
+    assert len(merged) == len(observations)
+    difference = merged.pseudorange_m - merged.pseudorange_m_true
+    errors = merged.assign(error=difference - difference.groupby(merged.t).transform("mean"))
+    for prn, rows in errors.groupby("prn"):
+        cn0 = 10 ** (rows["cn0_dbhz_true"].mean() / 10)
+        sigma = CHIP_M * math.sqrt(2.0 * 0.5 / (2 * cn0))
+        assert abs(rows.error.mean()) < 1.0, prn
+        assert math.sqrt(np.mean(rows.error**2)) < 3 * sigma + 0.5, (prn, rows.error.std(), sigma)
+
+
+def test_positions_are_within_metres_of_the_truth(simulated, run):
+    scenario, _ = simulated
+    solved = run.pvt[run.pvt.status == "ok"]
+    assert len(solved) == len(run.pvt) > 50
+    site = scenario.site
+    truth = geodetic_to_ecef(math.radians(site.lat_deg), math.radians(site.lon_deg), site.height_m)
+    errors = np.array([np.linalg.norm(geodetic_to_ecef(math.radians(r.lat_deg), math.radians(r.lon_deg), r.height_m) - truth)
+                       for r in solved.itertuples()])
+    assert np.median(errors) < 8.0 and errors.max() < 25.0, np.percentile(errors, [50, 95, 100])
+    assert np.sqrt(np.mean(solved[["ve_mps", "vn_mps", "vu_mps"]].to_numpy() ** 2)) < 0.5  # static antenna
+
+
+def test_track_command_writes_observations_rinex_pvt_and_plots(simulated, tmp_path):
+    _, result = simulated
+    out = tmp_path / "out"
+    outcome = CliRunner().invoke(main, ["track", str(result.files["metadata"]), "--stream", "reference", "--nav",
+                                        str(result.files["navigation"]), "--duration", "13", "--out", str(out)])
+    assert outcome.exit_code == 0, outcome.output
+    for name in ("observations.csv", "observations.rnx", "pvt.csv", "pvt.kml", "pvt.geojson", "pvt.nmea", "acquisition.csv"):
+        assert (out / name).is_file(), name
+    assert len(list(out.glob("tracking_PRN*.png"))) == len(result.prns)
+    assert "epochs solved" in outcome.output
