@@ -55,14 +55,8 @@ fn acquire<'py>(
         keep_surface,
         threads,
     };
-    let owned;
-    let slice = match samples.as_slice() {
-        Ok(s) => s,
-        Err(_) => {
-            owned = samples.as_array().to_vec();
-            &owned[..]
-        }
-    };
+    let samples = crate::arrays::contiguous(&samples);
+    let slice = &samples[..];
     let results = py
         .detach(|| acquisition::acquire(slice, fs_hz, if_hz, &spaces, &config))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod acquisition;
+mod arrays;
 mod codes;
 mod samples;
 mod sim;

@@ -6,10 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 fn to_vec<T: numpy::Element + Copy>(a: &PyReadonlyArray1<'_, T>) -> Vec<T> {
-    match a.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => a.as_array().to_vec(),
-    }
+    crate::arrays::contiguous(a).into_owned()
 }
 
 /// Cut a concatenated column into the paths' pieces.
@@ -105,14 +102,8 @@ fn synthesize_paths<'py>(
 /// fraction is over all 2·len components.
 #[pyfunction]
 fn quantize<'py>(py: Python<'py>, samples: PyReadonlyArray1<'py, Complex32>, gain: f32, bits: u32) -> PyResult<(Bound<'py, PyAny>, f64)> {
-    let owned;
-    let slice = match samples.as_slice() {
-        Ok(s) => s,
-        Err(_) => {
-            owned = samples.as_array().to_vec();
-            &owned[..]
-        }
-    };
+    let samples = crate::arrays::contiguous(&samples);
+    let slice = &samples[..];
     let components = (2 * slice.len()).max(1) as f64;
     match bits {
         16 => {

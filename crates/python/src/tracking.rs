@@ -86,14 +86,8 @@ impl PyTrackingChannel {
     }
 
     fn process<'py>(&mut self, py: Python<'py>, samples: PyReadonlyArray1<'py, Complex32>, first_sample_index: u64) -> PyResult<Bound<'py, PyDict>> {
-        let owned;
-        let slice = match samples.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                owned = samples.as_array().to_vec();
-                &owned[..]
-            }
-        };
+        let samples = crate::arrays::contiguous(&samples);
+        let slice = &samples[..];
         let inner = &mut self.inner;
         let records = py.detach(|| inner.process(slice, first_sample_index)).map_err(PyValueError::new_err)?;
         let d = PyDict::new(py);
