@@ -66,19 +66,14 @@ def transmit_times(frame: pd.DataFrame) -> tuple[pd.DataFrame, Subframe | None]:
     return pd.DataFrame({"time_s": frame["time_s"].to_numpy(), "transmit_tow_s": transmit}), sync
 
 
-def observation_epochs(tracks: dict[int, pd.DataFrame], rate_hz: float) -> np.ndarray:
-    """Observation epochs on the sample clock (s, multiples of 1/rate) covered by at least one channel
-    with synchronized frames."""
-    starts, ends = [], []
-    for frame in tracks.values():
-        timed, sync = transmit_times(frame)
-        if sync is not None and len(timed) > 1:
-            starts.append(timed["time_s"].iloc[0])
-            ends.append(timed["time_s"].iloc[-1])
-    if not starts:
+def observation_epochs(timed: dict[int, pd.DataFrame], rate_hz: float) -> np.ndarray:
+    """Observation epochs on the sample clock (s, multiples of 1/rate) covered by at least one channel's
+    timed code epochs (`transmit_times` of the frame-synchronized channels)."""
+    spans = [(t["time_s"].iloc[0], t["time_s"].iloc[-1]) for t in timed.values() if len(t) > 1]
+    if not spans:
         return np.zeros(0)
-    first = math.ceil(min(starts) * rate_hz) / rate_hz
-    return np.arange(first, max(ends) + 1e-9, 1.0 / rate_hz)
+    first = math.ceil(min(start for start, _ in spans) * rate_hz) / rate_hz
+    return np.arange(first, max(end for _, end in spans) + 1e-9, 1.0 / rate_hz)
 
 
 def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float = 10.0) -> pd.DataFrame:
@@ -88,7 +83,7 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
     on the receiver's sample clock, seconds from the first sample)."""
     synchronized = {prn: transmit_times(frame) for prn, frame in tracks.items()}
     timed = {prn: (t, tracks[prn]) for prn, (t, sync) in synchronized.items() if sync is not None}
-    epochs = observation_epochs(tracks, rate_hz)
+    epochs = observation_epochs({prn: t for prn, (t, _) in timed.items()}, rate_hz)
     if not timed or epochs.size == 0:
         return pd.DataFrame(columns=["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles",
                                      "cn0_dbhz", "lock"])
