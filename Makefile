@@ -29,12 +29,16 @@ test-python: setup
 
 test: test-rust test-python
 
-# RTKLIB (Debian package rtklib) is the peer of the positioning benchmark; it is optional and skipped
-# with a message where it cannot be installed.
+# RTKLIB (Debian package rtklib) is the peer of the positioning benchmark and GNSS-SDR (Debian package
+# gnss-sdr, which pulls in GNU Radio: a few hundred MB without recommends) that of the receiver comparison;
+# both are optional and skipped with a message where they cannot be installed.
 peers:
 	command -v rnx2rtkp >/dev/null 2>&1 || (command -v apt-get >/dev/null 2>&1 && \
 		(apt-get install -y -qq rtklib >/dev/null 2>&1 || (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq rtklib >/dev/null 2>&1))) || \
 		echo "rtklib not installed: the positioning benchmark runs without its RTKLIB row"
+	command -v gnss-sdr >/dev/null 2>&1 || (command -v apt-get >/dev/null 2>&1 && \
+		(apt-get install -y -qq --no-install-recommends gnss-sdr >/dev/null 2>&1 || (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -qq --no-install-recommends gnss-sdr >/dev/null 2>&1))) || \
+		echo "gnss-sdr not installed: the GNSS-SDR comparison benchmark runs without its GNSS-SDR rows"
 
 bench: setup peers
 	$(PY) benchmarks/run_all.py

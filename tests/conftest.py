@@ -1,4 +1,4 @@
-"""Shared fixtures: where the real recordings of ../shared/data are."""
+"""Shared fixtures: where the real recordings of ../shared/data are, and a simulated open-sky recording."""
 
 from __future__ import annotations
 
@@ -25,3 +25,16 @@ def shared_file(shared_data: Path, relative: str) -> Path:
     if not path.exists():
         pytest.skip(f"real data file {path} is absent")
     return path
+
+
+@pytest.fixture(scope="session")
+def simulated(tmp_path_factory):
+    """14 s of the open-sky preset (reference and rover 5 m apart, both outdoors): one complete subframe
+    after bit synchronization (t = 6 to 12 s). (scenario, SimulationResult); shared by the receiver tests."""
+    from indoorgnss.sim.presets import preset
+    from indoorgnss.sim.scenario import with_overrides
+    from indoorgnss.sim.simulate import simulate
+
+    out = tmp_path_factory.mktemp("open_sky")
+    scenario = with_overrides(preset("open-sky-static"), duration_s=14.0)
+    return scenario, simulate(scenario, out)

@@ -16,19 +16,8 @@ from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.positioning.wls import SolverConfig
 from indoorgnss.receiver.pipeline import run_receiver
-from indoorgnss.sim.presets import preset
-from indoorgnss.sim.scenario import with_overrides
-from indoorgnss.sim.simulate import simulate
 
 CHIP_M = 299_792_458.0 / 1.023e6
-
-
-@pytest.fixture(scope="module")
-def simulated(tmp_path_factory):
-    """14 s of the open-sky preset: one complete subframe after bit synchronization (t = 6 to 12 s)."""
-    out = tmp_path_factory.mktemp("receiver")
-    scenario = with_overrides(preset("open-sky-static"), duration_s=14.0)
-    return scenario, simulate(scenario, out)
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 
 mod acquisition;
+mod block;
 mod arrays;
 mod codes;
 mod samples;
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     acquisition::register(m)?;
     tracking::register(m)?;
+    block::register(m)?;
     Ok(())
 }

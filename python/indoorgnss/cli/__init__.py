@@ -37,6 +37,7 @@ def _register() -> None:
     from indoorgnss.cli.acquire import acquire
     from indoorgnss.cli.demo import demo
     from indoorgnss.cli.positioning import position, velocity
+    from indoorgnss.cli.rr import rr
     from indoorgnss.cli.simulate import simulate
     from indoorgnss.cli.track import track
 
@@ -46,6 +47,7 @@ def _register() -> None:
     main.add_command(velocity)
     main.add_command(simulate)
     main.add_command(track)
+    main.add_command(rr)
 
 
 _register()

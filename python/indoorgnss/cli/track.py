@@ -30,12 +30,8 @@ def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from indoorgnss.io.atomic import atomic_output
     from indoorgnss.io.ifdata import open_if
     from indoorgnss.io.rinex_nav import read_rinex_nav
-    from indoorgnss.io.rinex_obs import write_rinex_obs
-    from indoorgnss.io.trajectory import write_trajectory_csv
-    from indoorgnss.io.trajectory_formats import write_geojson, write_kml, write_nmea
     from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
     from indoorgnss.positioning.wls import SolverConfig
     from indoorgnss.receiver.pipeline import run_receiver
@@ -52,8 +48,23 @@ def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav
         task = progress.add_task("track", total=total)
         run = run_receiver(source, navigation=navigation, duration_s=duration_s, solver=solver,
                            observation_rate_hz=rate_hz, progress=lambda done, _: progress.update(task, completed=done))
+    write_receiver_outputs(run, out, Path(path).name, plots=not no_plots)
+    solved = int((run.pvt["status"] == "ok").sum()) if not run.pvt.empty else 0
+    click.echo(f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
+               f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}")
+
+
+def write_receiver_outputs(run, out: Path, name: str, plots: bool = True) -> None:
+    """The standard receiver's files in `out`: acquisition.csv, observations.csv and .rnx, pvt.csv, .kml,
+    .geojson, .nmea, and tracking_PRNnn.png per channel (each written atomically)."""
     import pandas as pd
 
+    from indoorgnss.io.atomic import atomic_output
+    from indoorgnss.io.rinex_obs import write_rinex_obs
+    from indoorgnss.io.trajectory import write_trajectory_csv
+    from indoorgnss.io.trajectory_formats import write_geojson, write_kml, write_nmea
+
+    out.mkdir(parents=True, exist_ok=True)
     with atomic_output(out / "acquisition.csv") as temporary:
         pd.DataFrame([r.to_record() for r in run.acquisition]).to_csv(temporary, index=False)
     with atomic_output(out / "observations.csv") as temporary:
@@ -62,14 +73,11 @@ def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav
         write_rinex_obs(run.observations, out / "observations.rnx")
     if not run.pvt.empty:
         write_trajectory_csv(run.pvt, out / "pvt.csv")
-        write_kml(run.pvt, out / "pvt.kml", name=Path(path).name)
+        write_kml(run.pvt, out / "pvt.kml", name=name)
         write_geojson(run.pvt, out / "pvt.geojson")
         write_nmea(run.pvt, out / "pvt.nmea")
-    if not no_plots:
+    if plots:
         from indoorgnss.receiver.tracking_plot import plot_channel
 
         for prn, frame in run.tracks.items():
-            plot_channel(frame, out / f"tracking_PRN{prn:02d}.png", title=f"{Path(path).name}: PRN {prn}")
-    solved = int((run.pvt["status"] == "ok").sum()) if not run.pvt.empty else 0
-    click.echo(f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
-               f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}")
+            plot_channel(frame, out / f"tracking_PRN{prn:02d}.png", title=f"{name}: PRN {prn}")

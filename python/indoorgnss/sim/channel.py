@@ -98,6 +98,8 @@ class Environment(BaseModel):
 ENVIRONMENTS: dict[str, Environment] = {
     # Open sky: no loss; a weak ground/nearby-object multipath (K = 25 dB: +-0.5 dB), no NLOS.
     "outdoor": Environment(name="outdoor"),
+    # An ideal line of sight: no loss, no fading, no secondary path (the reference-rover Cramér-Rao tests).
+    "line-of-sight": Environment(name="line-of-sight", rician_k_db=float("inf")),
     # Wooden-frame house, main floor: thesis Table 5.5 gives a mean reference-minus-rover C/N0 of 7 dB
     # (per-satellite values 6.0-8.0 dB, standard deviation 0.7 dB of time-averaged values; 1 dB allows
     # for the averaging). Light construction keeps a dominant direct path: K = 6 dB. Reflections

@@ -233,6 +233,7 @@ class AntennaConfig(_Model):
     motion: MotionModel = Field(default_factory=StaticMotion, description="trajectory model (kind = static, turntable, pedestrian, file)")
     environment: str = Field("outdoor", description="environment outside every zone: a name of sim.channel.ENVIRONMENTS")
     zones: list[EnvironmentZone] = Field(default_factory=list, description="ENU boxes with their own environment; the first containing the antenna wins")
+    extra_loss_db: float = Field(0.0, ge=0.0, le=60.0, description="loss on every satellite's signal on top of the environment, without fading (an attenuator), dB")
 
     @field_validator("environment")
     @classmethod

@@ -256,6 +256,10 @@ class Simulator:
                 if channel.has_nlos:
                     secondary.append((environment, w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m),
                                       channel.nlos_excess_delay_m))
+            if config.extra_loss_db:
+                attenuation = 10.0 ** (-config.extra_loss_db / 20.0)
+                direct = direct * attenuation
+                secondary = [(environment, gain * attenuation, delay_m) for environment, gain, delay_m in secondary]
             gain_phase = self._continuous_phase((antenna, sat.prn, "direct"), epochs, direct)
             # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
             code_chips = ((self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS) * CHIP_RATE_CPS

@@ -18,6 +18,7 @@ use super::loop_filter::{CarrierLoopDesign, CarrierLoopFilter, CodeLoopFilter};
 use super::state_machine::{default_table, FreqDiscriminator, Indicators, StateMachine, TrackState};
 use super::{DllDiscriminator, TrackingConfig};
 use crate::codes::ca_code;
+use crate::replica::wipe_carrier;
 use crate::constants::{CA_CHIP_RATE_CPS, CA_CODE_LENGTH, CODE_PERIODS_PER_BIT, L1_FREQUENCY_HZ};
 
 const PAD: usize = 3;
@@ -360,31 +361,8 @@ impl TrackingChannel {
     /// from the 32.32 fixed-point code NCO.
     fn correlate(&self, samples: &[Complex32], scratch: &mut Vec<Complex32>, step: f64) -> Correlation {
         let n = samples.len();
-        let total_cycles = (self.pos as f64 * (self.if_hz / self.fs_hz)).rem_euclid(1.0) + self.carrier_cycles.rem_euclid(1.0);
-        let tau = std::f64::consts::TAU;
-        let w = -tau * (self.if_hz + self.doppler_hz) / self.fs_hz;
-        let theta0 = -tau * total_cycles;
-        let mut lanes = [Complex32::new(0.0, 0.0); 4];
-        for (k, lane) in lanes.iter_mut().enumerate() {
-            let a = theta0 + w * k as f64;
-            *lane = Complex32::new(a.cos() as f32, a.sin() as f32);
-        }
-        let rot4 = Complex32::new((4.0 * w).cos() as f32, (4.0 * w).sin() as f32);
-        scratch.clear();
-        scratch.resize(n, Complex32::new(0.0, 0.0));
-        {
-            let mut out_chunks = scratch.chunks_exact_mut(4);
-            let mut in_chunks = samples.chunks_exact(4);
-            for (o, x) in (&mut out_chunks).zip(&mut in_chunks) {
-                for k in 0..4 {
-                    o[k] = x[k] * lanes[k];
-                    lanes[k] *= rot4;
-                }
-            }
-            for (k, (o, x)) in out_chunks.into_remainder().iter_mut().zip(in_chunks.remainder()).enumerate() {
-                *o = *x * lanes[k];
-            }
-        }
+        let start_cycles = (self.pos as f64 * (self.if_hz / self.fs_hz)).rem_euclid(1.0) + self.carrier_cycles.rem_euclid(1.0);
+        wipe_carrier(samples, start_cycles, (self.if_hz + self.doppler_hz) / self.fs_hz, scratch);
         let mut phase = ((self.code_phase + PAD as f64) * FRAC) as u64;
         let step_fx = (step * FRAC).round() as u64;
         let offset = (self.config.correlator_offset_chips * FRAC).round() as u64;

@@ -1,0 +1,139 @@
+//! Bindings of indoorgnss_core::block (reference-assisted block processing).
+use indoorgnss_core::block::bank::{correlate_periods, quiet_shifts};
+use indoorgnss_core::block::search::{find_peak, search_blocks, BlockSpan};
+use indoorgnss_core::block::{CodeComb, ReplicaSegment};
+use num_complex::Complex32;
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::contiguous;
+
+/// block_correlate_periods(streams, first_sample, fs_hz, prn, segment_start_sample, segment_code_phase_chips,
+/// segment_code_rate_cps, segment_carrier_cycles, segment_carrier_freq_hz, end_sample, code_span_chips,
+/// code_step_chips) -> list (one per stream) of dicts of epoch_sample (float64, per period), samples (uint32),
+/// values (complex64, periods × offsets), noise (complex64, periods × 2), offsets_chips (float64).
+///
+/// Per-code-period correlations of each stream (a list of complex64 arrays of equal length, stream indices
+/// first_sample..; streams on one clock) with a replica that follows the piecewise-linear NCO segments (one
+/// per array element; the last ends at end_sample), at a comb of code-delay offsets ±code_span_chips in
+/// steps of code_step_chips and at two noise delays.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn block_correlate_periods<'py>(
+    py: Python<'py>,
+    streams: Vec<PyReadonlyArray1<'py, Complex32>>,
+    first_sample: u64,
+    fs_hz: f64,
+    prn: u8,
+    segment_start_sample: PyReadonlyArray1<'py, u64>,
+    segment_code_phase_chips: PyReadonlyArray1<'py, f64>,
+    segment_code_rate_cps: PyReadonlyArray1<'py, f64>,
+    segment_carrier_cycles: PyReadonlyArray1<'py, f64>,
+    segment_carrier_freq_hz: PyReadonlyArray1<'py, f64>,
+    end_sample: u64,
+    code_span_chips: f64,
+    code_step_chips: f64,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let n = segment_start_sample.len()?;
+    let lengths = [segment_code_phase_chips.len()?, segment_code_rate_cps.len()?, segment_carrier_cycles.len()?, segment_carrier_freq_hz.len()?];
+    if lengths.iter().any(|&m| m != n) {
+        return Err(PyValueError::new_err(format!("segment columns differ in length: {n} and {lengths:?}")));
+    }
+    let (start, code, rate, cycles, freq) = (
+        segment_start_sample.as_array(),
+        segment_code_phase_chips.as_array(),
+        segment_code_rate_cps.as_array(),
+        segment_carrier_cycles.as_array(),
+        segment_carrier_freq_hz.as_array(),
+    );
+    let segments: Vec<ReplicaSegment> = (0..n)
+        .map(|i| ReplicaSegment {
+            start_sample: start[i],
+            code_phase_chips: code[i],
+            code_rate_cps: rate[i],
+            carrier_cycles: cycles[i],
+            carrier_freq_hz: freq[i],
+        })
+        .collect();
+    let comb = CodeComb::new(prn, code_span_chips, code_step_chips).map_err(PyValueError::new_err)?;
+    let data: Vec<_> = streams.iter().map(contiguous).collect();
+    let slices: Vec<&[Complex32]> = data.iter().map(|d| d.as_ref()).collect();
+    let outs = py
+        .detach(|| correlate_periods(&slices, first_sample, fs_hz, prn, &segments, end_sample, &comb))
+        .map_err(PyValueError::new_err)?;
+    let mut dicts = Vec::with_capacity(outs.len());
+    for out in outs {
+        let periods = out.samples.len();
+        let dict = PyDict::new(py);
+        dict.set_item("epoch_sample", out.epoch_sample.into_pyarray(py))?;
+        dict.set_item("samples", out.samples.into_pyarray(py))?;
+        let values = numpy::ndarray::Array2::from_shape_vec((periods, comb.len()), out.values).expect("rows of the comb");
+        let noise = numpy::ndarray::Array2::from_shape_vec((periods, 2), out.noise).expect("two noise correlators");
+        dict.set_item("values", PyArray2::from_owned_array(py, values))?;
+        dict.set_item("noise", PyArray2::from_owned_array(py, noise))?;
+        dict.set_item("offsets_chips", comb.offsets_chips().into_pyarray(py))?;
+        dicts.push(dict);
+    }
+    Ok(dicts)
+}
+
+/// block_search(values, wipe, times_s, block_first_period, block_periods, doppler_offsets_hz,
+/// subblock_periods) -> float32 array (blocks × dopplers × offsets) of coherent energies.
+///
+/// For each block (periods first..first+count of `values`, periods × offsets): the correlations times
+/// the wipe phasors, summed over sub-blocks and transformed onto the Doppler offsets relative to the
+/// block's mid time.
+#[pyfunction]
+fn block_search<'py>(
+    py: Python<'py>,
+    values: PyReadonlyArray2<'py, Complex32>,
+    wipe: PyReadonlyArray1<'py, Complex32>,
+    times_s: PyReadonlyArray1<'py, f64>,
+    block_first_period: PyReadonlyArray1<'py, u64>,
+    block_periods: PyReadonlyArray1<'py, u64>,
+    doppler_offsets_hz: PyReadonlyArray1<'py, f64>,
+    subblock_periods: usize,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let codes = values.as_array().shape()[1];
+    let values = values.as_array().as_standard_layout().into_owned();
+    let (values, _) = values.into_raw_vec_and_offset();
+    let (first, count) = (block_first_period.as_array(), block_periods.as_array());
+    if first.len() != count.len() {
+        return Err(PyValueError::new_err("block_first_period and block_periods differ in length"));
+    }
+    let blocks: Vec<BlockSpan> = first.iter().zip(count.iter()).map(|(&f, &c)| BlockSpan { first_period: f as usize, periods: c as usize }).collect();
+    let (wipe, times, dopplers) = (contiguous(&wipe), contiguous(&times_s), contiguous(&doppler_offsets_hz));
+    let energies = py
+        .detach(|| search_blocks(&values, codes, &wipe, &times, &blocks, &dopplers, subblock_periods))
+        .map_err(PyValueError::new_err)?;
+    let grid = numpy::ndarray::Array3::from_shape_vec((blocks.len(), dopplers.len(), codes), energies).expect("grid shape");
+    Ok(PyArray3::from_owned_array(py, grid))
+}
+
+/// block_find_peak(grid) -> (doppler_index, code_index, energy, doppler_fraction, code_fraction, on_edge)
+/// of a dopplers × offsets energy grid; the fractions are the parabolic refinement in grid steps.
+#[pyfunction]
+fn block_find_peak(grid: PyReadonlyArray2<'_, f32>) -> PyResult<(usize, usize, f64, f64, f64, bool)> {
+    let shape = grid.as_array().shape().to_vec();
+    let data = grid.as_array().as_standard_layout().into_owned();
+    let (data, _) = data.into_raw_vec_and_offset();
+    let peak = find_peak(&data, shape[0], shape[1]).map_err(PyValueError::new_err)?;
+    Ok((peak.doppler_index, peak.code_index, peak.energy, peak.doppler_fraction, peak.code_fraction, peak.on_edge))
+}
+
+/// block_quiet_shifts(prn) -> the two code delays (chips) of the noise correlators of `prn`.
+#[pyfunction]
+fn block_quiet_shifts(prn: u8) -> PyResult<(usize, usize)> {
+    let [a, b] = quiet_shifts(prn).map_err(PyValueError::new_err)?;
+    Ok((a, b))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(block_correlate_periods, m)?)?;
+    m.add_function(wrap_pyfunction!(block_search, m)?)?;
+    m.add_function(wrap_pyfunction!(block_find_peak, m)?)?;
+    m.add_function(wrap_pyfunction!(block_quiet_shifts, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,427 @@
+"""Reference-assisted block processing of a rover stream (thesis Section 3.2.3; issue 6).
+
+The reference channel's NCOs (from the standard receiver's tracking, or open loop from an acquisition)
+define a replica; both streams are correlated with it period by period at a comb of code-delay offsets
+(Rust `block_correlate_periods`). The reference's own prompt phasor of each period wipes the data bits,
+the reference's tracking error and the shared oscillator's phase off the rover's correlations; each
+block of coherent length T_c is then searched on a grid of Doppler and code-delay offsets (Rust
+`block_search`). The grid's maximum is the maximum-likelihood estimate of the differential Doppler
+f_rr = f_rov − f_ref (Equation 4-1) and of the differential code delay; its energy against the noise
+floor of two far noise correlators gives the rover's C/N0 and a detection decision. See
+docs/reference-rover.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from indoorgnss import _core
+from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.receiver.tracking import STATE_LOST
+
+CA_CHIP_RATE_CPS = 1.023e6
+L1_FREQUENCY_HZ = 1575.42e6
+CHIP_M = SPEED_OF_LIGHT_MPS / CA_CHIP_RATE_CPS
+
+
+@dataclass(frozen=True)
+class BlockConfig:
+    """Parameters of the rover's block processing. Defaults: thesis Table 5.2 (T_c 100 ms, ±10 Hz in
+    0.2 Hz steps, ±0.24 chips in 0.02 chip steps)."""
+
+    coherent_s: float = 0.1
+    """Coherent integration time T_c of a block, s (20 to 500 ms)."""
+    doppler_span_hz: float = 10.0
+    """Half-width of the Doppler grid around the reference, Hz."""
+    doppler_step_hz: float = 0.2
+    code_span_chips: float = 0.24
+    """Half-width of the code-delay grid around the reference, chips (below 1)."""
+    code_step_chips: float = 0.02
+    rate_hz: float = 10.0
+    """Output rate: one block centred on every multiple of 1/rate_hz s of receiver time (blocks overlap
+    when rate_hz·T_c > 1)."""
+    false_alarm_probability: float = 1e-3
+    """Probability that a block of noise alone is declared detected."""
+    noise_window_s: float = 1.0
+    """Span of the rover's noise correlators averaged for each block's noise floor, s."""
+    subblock_ms: int | None = None
+    """Coherent sub-block before the Doppler transform, ms; None: the longest whose loss at the
+    grid's edge is under 0.05 dB."""
+    min_reference_cn0_dbhz: float = 30.0
+    """Reference channels weaker than this (tracking estimate) do not assist a block."""
+    chunk_s: float = 1.0
+    """Samples read per call of the correlator bank, s (memory only)."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (0.02 - 1e-9 <= self.coherent_s <= 0.5 + 1e-9, f"coherent_s must be 20 to 500 ms, not {self.coherent_s * 1e3:g} ms"),
+            (self.doppler_span_hz >= 0 and self.doppler_step_hz > 0, "doppler_span_hz must be ≥ 0 and doppler_step_hz > 0"),
+            (0 <= self.code_span_chips < 1 and self.code_step_chips > 0, "code_span_chips must be in [0, 1) and code_step_chips > 0"),
+            (self.rate_hz > 0, f"rate_hz must be positive, not {self.rate_hz}"),
+            (0 < self.false_alarm_probability < 1, "false_alarm_probability must be in (0, 1)"),
+            (self.noise_window_s > 0 and self.chunk_s > 0, "noise_window_s and chunk_s must be positive"),
+            (self.subblock_ms is None or self.subblock_ms >= 1, "subblock_ms must be at least 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigurationError(message)
+
+    @property
+    def doppler_offsets_hz(self) -> np.ndarray:
+        """The Doppler grid, Hz."""
+        n = int(round(self.doppler_span_hz / self.doppler_step_hz))
+        return np.arange(-n, n + 1) * self.doppler_step_hz
+
+    @property
+    def subblock_periods(self) -> int:
+        """Sub-block length in code periods: given, or the longest with sinc² loss ≤ 0.05 dB at the span."""
+        if self.subblock_ms is not None:
+            return int(self.subblock_ms)
+        if self.doppler_span_hz == 0:
+            return int(round(self.coherent_s * 1e3))
+        # sinc²(x) ≈ 1 − (πx)²/3 ≥ 10^(−0.005) for x = span·T_sub.
+        limit = math.sqrt(3 * (1 - 10 ** -0.005)) / math.pi / self.doppler_span_hz
+        return max(1, min(int(limit * 1e3), int(round(self.coherent_s * 1e3))))
+
+    def threshold(self) -> float:
+        """Detection threshold u on the normalized peak energy E/(N·σ²) such that the grid's maximum over
+        noise alone exceeds it with `false_alarm_probability`:
+        P_fa(u) = 1 − exp(−e^(−u)·(1 + L_f·sqrt(u/π))·(1 + L_c·u)).
+        Each cell is exponential; along Doppler the grid is a smooth field (Rice's formula, with
+        L_f = 2·span·2π·T_c/√12 from the curvature of the block's Dirichlet kernel); along code it is not
+        (the triangle correlation 1 − |Δτ| has no derivative at 0), so its excursions grow like u
+        (Pickands; L_c = 1.25 per chip of the span 2·code_span, fitted to a Monte Carlo of the comb).
+        Checked against `grid_false_alarm_threshold` (a Monte Carlo of the search) in the tests."""
+        lf = 2 * self.doppler_span_hz * 2 * math.pi * self.coherent_s / math.sqrt(12)
+        lc = 1.25 * 2 * self.code_span_chips
+        target = -math.log1p(-self.false_alarm_probability)
+        u = math.log(1 / self.false_alarm_probability)
+        for _ in range(50):  # a contraction: converges in a few steps
+            u = math.log((1 + lf * math.sqrt(u / math.pi)) * (1 + lc * u) / target)
+        return u
+
+
+def grid_false_alarm_threshold(coherent_s: float, doppler_span_hz: float, doppler_step_hz: float, code_span_chips: float,
+                               code_step_chips: float, subblock_periods: int, false_alarm_probability: float,
+                               trials: int = 4000, seed: int = 20261213) -> float:
+    """The level u that the maximum of a noise-only grid, E/(N·σ²), exceeds with the given probability, by
+    Monte Carlo: `trials` noise blocks through the same search (white per-period noise with the comb's code
+    covariance 1 − |Δτ| chips); the tail of the maximum's distribution is fitted by the Euler-characteristic
+    form P(max > u) = e^{−u}·(a + b·√u + c·u) and solved for the probability (so the fit extrapolates
+    below 1/trials). The reference for `BlockConfig.threshold`'s closed form."""
+    periods = int(round(coherent_s * 1e3))
+    n_code = 2 * int(round(code_span_chips / code_step_chips)) + 1
+    offsets = (np.arange(n_code) - n_code // 2) * code_step_chips
+    covariance = np.clip(1.0 - np.abs(offsets[:, None] - offsets[None, :]), 0.0, None)
+    factor = np.linalg.cholesky(covariance + 1e-9 * np.eye(n_code))
+    n_dopp = 2 * int(round(doppler_span_hz / doppler_step_hz)) + 1
+    dopplers = (np.arange(n_dopp) - n_dopp // 2) * doppler_step_hz
+    rng = np.random.default_rng(seed)
+    times = (np.arange(periods) + 0.5) * 1e-3
+    batch = max(1, min(trials, 500))
+    maxima = []
+    for start in range(0, trials, batch):
+        count = min(batch, trials - start)
+        white = (rng.standard_normal((count * periods, n_code)) + 1j * rng.standard_normal((count * periods, n_code))) / math.sqrt(2)
+        values = (white @ factor.T).astype(np.complex64)
+        grids = _core.block_search(values, np.ones(count * periods, np.complex64), np.tile(times, count),
+                                   (np.arange(count) * periods).astype(np.uint64), np.full(count, periods, np.uint64),
+                                   dopplers, int(subblock_periods))
+        maxima.append(grids.reshape(count, -1).max(axis=1) / periods)
+    maxima = np.sort(np.concatenate(maxima))
+    exceed = 1.0 - np.arange(1, len(maxima) + 1) / len(maxima)
+    tail = (exceed <= 0.3) & (exceed * len(maxima) >= 10)
+    u, prob = maxima[tail], exceed[tail]
+    design = np.column_stack([np.ones_like(u), np.sqrt(u), u]) * np.exp(-u)[:, None]
+    coefficients, *_ = np.linalg.lstsq(design / prob[:, None], np.ones_like(prob), rcond=None)
+    model = lambda level: math.exp(-level) * (coefficients[0] + coefficients[1] * math.sqrt(level) + coefficients[2] * level)
+    low, high = float(u[0]), float(u[-1]) + 40.0
+    for _ in range(100):  # the model decreases in u over the tail: bisection
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if model(middle) > false_alarm_probability else (low, middle)
+    return 0.5 * (low + high)
+
+
+@dataclass(frozen=True)
+class Replica:
+    """The reference's NCO as piecewise-linear segments (arrays of equal length; segment i runs from
+    start_sample[i] to start_sample[i+1], the last to end_sample), with the reference's state per segment."""
+
+    prn: int
+    start_sample: np.ndarray
+    code_phase_chips: np.ndarray
+    code_rate_cps: np.ndarray
+    carrier_cycles: np.ndarray
+    carrier_freq_hz: np.ndarray
+    end_sample: int
+    reference_cn0_dbhz: np.ndarray
+    reference_locked: np.ndarray
+    phase_error_cycles: np.ndarray
+    """The reference PLL's phase discriminator over each segment (NaN in open loop)."""
+    if_hz: float
+    """The IF included in carrier_freq_hz."""
+
+
+def replica_from_tracking(frame: pd.DataFrame, fs_hz: float, if_hz: float) -> Replica:
+    """The replica that follows a tracking channel's NCOs: record i of the channel holds the NCO state at
+    the start of the integration that record i+1 reports (its prompt, C/N0, state)."""
+    epoch = frame["epoch_sample"].to_numpy().astype(np.uint64)
+    if len(frame) < 2:
+        raise ConfigurationError(f"PRN {frame['prn'].iloc[0] if len(frame) else '?'}: too few tracking records")
+    start = epoch[:-1]
+    if_cycles = np.mod(start.astype(np.float64) * (if_hz / fs_hz), 1.0)
+    nxt = frame.iloc[1:]
+    return Replica(
+        prn=int(frame["prn"].iloc[0]),
+        start_sample=start,
+        code_phase_chips=frame["code_phase_chips"].to_numpy()[:-1],
+        code_rate_cps=frame["code_rate_cps"].to_numpy()[:-1],
+        carrier_cycles=np.mod(if_cycles + np.mod(frame["carrier_cycles"].to_numpy()[:-1], 1.0), 1.0),
+        carrier_freq_hz=if_hz + frame["doppler_hz"].to_numpy()[:-1],
+        end_sample=int(epoch[-1]),
+        reference_cn0_dbhz=np.nan_to_num(nxt["cn0_dbhz"].to_numpy(), nan=0.0),
+        reference_locked=nxt["state"].to_numpy() != STATE_LOST,
+        phase_error_cycles=np.where(nxt["state_name"].to_numpy() == "pll", nxt["phase_error_cycles"].to_numpy(), np.nan),
+        if_hz=if_hz,
+    )
+
+
+def replica_open_loop(prn: int, doppler_hz: float, code_delay_chips: float, fs_hz: float, if_hz: float,
+                      sample_count: int, cn0_dbhz: float = 99.0, segment_s: float = 1.0) -> Replica:
+    """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
+    reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
+    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / L1_FREQUENCY_HZ)
+    step = rate / fs_hz
+    period = 1023 / step
+    per_segment = max(1, int(segment_s * 1e3))
+    starts, phases = [], []
+    k = 0
+    while True:
+        epoch = (code_delay_chips % 1023) / step + k * period  # fractional sample of code epoch k
+        start = math.ceil(epoch)
+        if start >= sample_count:
+            break
+        starts.append(start)
+        phases.append((start - epoch) * step)
+        k += per_segment
+    if not starts:
+        raise ConfigurationError(f"PRN {prn}: no code epoch in {sample_count} samples")
+    starts = np.array(starts, dtype=np.uint64)
+    n = len(starts)
+    return Replica(
+        prn=prn, start_sample=starts, code_phase_chips=np.array(phases), code_rate_cps=np.full(n, rate),
+        carrier_cycles=np.mod(starts.astype(np.float64) * (if_hz + doppler_hz) / fs_hz, 1.0),
+        carrier_freq_hz=np.full(n, if_hz + doppler_hz), end_sample=int(sample_count),
+        reference_cn0_dbhz=np.full(n, cn0_dbhz), reference_locked=np.ones(n, bool),
+        phase_error_cycles=np.full(n, np.nan), if_hz=if_hz,
+    )
+
+
+@dataclass
+class PeriodTable:
+    """Per-code-period correlations of one stream with a replica (as `block_correlate_periods`)."""
+
+    epoch_sample: np.ndarray
+    samples: np.ndarray
+    values: np.ndarray
+    noise: np.ndarray
+    offsets_chips: np.ndarray
+    segment: np.ndarray
+    """Index of the replica segment of each period."""
+
+
+def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig, progress=None) -> list[PeriodTable]:
+    """Correlate streams on one clock (each `read(first, count)` → complex64 samples) with `replica`, chunk
+    by chunk along segment boundaries; one PeriodTable per stream. `progress(last_sample)` after each chunk."""
+    starts = replica.start_sample.astype(np.int64)
+    ends = np.append(starts[1:], replica.end_sample)
+    chunk = max(1, int(config.chunk_s * fs_hz))
+    parts = []
+    i = 0
+    while i < len(starts):
+        j = i + 1
+        while j < len(starts) and ends[j] - starts[i] <= chunk:
+            j += 1
+        first, last = int(starts[i]), int(ends[j - 1])
+        outs = _core.block_correlate_periods(
+            [read(first, last - first) for read in reads], first, fs_hz, replica.prn, replica.start_sample[i:j],
+            replica.code_phase_chips[i:j], replica.code_rate_cps[i:j], replica.carrier_cycles[i:j],
+            replica.carrier_freq_hz[i:j], last, config.code_span_chips, config.code_step_chips)
+        segment = i + np.searchsorted(starts[i:j], np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
+        parts.append((outs, segment))
+        if progress is not None:
+            progress(last)
+        i = j
+    return [PeriodTable(
+        epoch_sample=np.concatenate([p[0][s]["epoch_sample"] for p in parts]),
+        samples=np.concatenate([p[0][s]["samples"] for p in parts]),
+        values=np.concatenate([p[0][s]["values"] for p in parts]),
+        noise=np.concatenate([p[0][s]["noise"] for p in parts]),
+        offsets_chips=parts[0][0][s]["offsets_chips"],
+        segment=np.concatenate([p[1] for p in parts]),
+    ) for s in range(len(reads))]
+
+
+def correlate_stream(read, replica: Replica, fs_hz: float, config: BlockConfig, progress=None) -> PeriodTable:
+    """`correlate_streams` for one stream."""
+    return correlate_streams([read], replica, fs_hz, config, progress)[0]
+
+
+def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig, from_start: bool = False) -> pd.DataFrame:
+    """Blocks centred on multiples of 1/rate_hz (the observation epochs of the standard receiver), or, with
+    `from_start`, every 1/rate_hz from the first period on (for recordings shorter than an epoch): the
+    periods whose mid time lies within ±T_c/2 of the centre, kept when at least 95 % of T_c is present
+    and every period is usable."""
+    if mid_times_s.size == 0:
+        return pd.DataFrame(columns=["time_s", "first_period", "periods"])
+    half = config.coherent_s / 2
+    if from_start:
+        origin = mid_times_s[0] - 0.5e-3 + half
+        centres = origin + np.arange(0, math.floor((mid_times_s[-1] + 0.5e-3 + 1e-6 - half - origin) * config.rate_hz) + 1) / config.rate_hz
+    else:
+        centres = np.arange(math.ceil((mid_times_s[0] + half) * config.rate_hz),
+                            math.floor((mid_times_s[-1] - half) * config.rate_hz + 1e-6) + 1) / config.rate_hz
+    first = np.searchsorted(mid_times_s, centres - half, side="left")
+    stop = np.searchsorted(mid_times_s, centres + half, side="left")
+    bad = np.concatenate([[0], np.cumsum(~usable)])
+    expected = config.coherent_s * 1e3
+    keep = ((stop - first) >= 0.95 * expected) & (bad[stop] - bad[first] == 0)
+    return pd.DataFrame({"time_s": centres[keep], "first_period": first[keep], "periods": stop[keep] - first[keep]})
+
+
+def _vertex(a: float, b: float, c: float) -> float:
+    """Peak value of the parabola through (−1, a), (0, b), (1, c)."""
+    d = a - 2 * b + c
+    return b - (a - c) ** 2 / (8 * d) if d < 0 else b
+
+
+def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
+                    config: BlockConfig, from_start: bool = False) -> pd.DataFrame:
+    """One row per block of the rover's differential estimates (see `BLOCK_COLUMNS`; `from_start` as in
+    `block_spans`)."""
+    if not np.array_equal(rover.epoch_sample, reference.epoch_sample):
+        raise ConfigurationError(f"PRN {replica.prn}: the two streams' periods differ (not one replica?)")
+    mid = (rover.epoch_sample + 0.5 * rover.samples) / fs_hz
+    centre = rover.values.shape[1] // 2
+    prompt = reference.values[:, centre]
+    magnitude = np.abs(prompt)
+    seg = rover.segment
+    usable = (magnitude > 0) & replica.reference_locked[seg] & (replica.reference_cn0_dbhz[seg] >= config.min_reference_cn0_dbhz)
+    wipe = np.where(magnitude > 0, np.conj(prompt) / np.where(magnitude > 0, magnitude, 1), 0).astype(np.complex64)
+    spans = block_spans(mid, usable, config, from_start)
+    if spans.empty:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    dopplers = config.doppler_offsets_hz
+    offsets = rover.offsets_chips
+    grids = _core.block_search(np.ascontiguousarray(rover.values), wipe, mid,
+                               spans["first_period"].to_numpy().astype(np.uint64),
+                               spans["periods"].to_numpy().astype(np.uint64), dopplers, config.subblock_periods)
+    # Reference code delay: its own coherent code profile at zero Doppler offset.
+    noise_power = np.mean(np.abs(rover.noise) ** 2, axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(noise_power)])
+    reference_noise = np.concatenate([[0.0], np.cumsum(np.mean(np.abs(reference.noise) ** 2, axis=1))])
+    reference_power = np.concatenate([[0.0], np.cumsum(magnitude.astype(np.float64) ** 2)])
+    window = max(1, int(round(config.noise_window_s * 1e3)))
+    threshold = config.threshold()
+    rows = []
+    for b, span in enumerate(spans.itertuples(index=False)):
+        first, count = int(span.first_period), int(span.periods)
+        grid = grids[b]
+        f, c, energy, f_frac, c_frac, on_edge = _core.block_find_peak(grid)
+        peak = energy
+        if 0 < f < grid.shape[0] - 1:
+            peak = max(peak, _vertex(grid[f - 1, c], grid[f, c], grid[f + 1, c]))
+        if 0 < c < grid.shape[1] - 1:
+            peak = max(peak, _vertex(grid[f, c - 1], grid[f, c], grid[f, c + 1]))
+        lo = max(0, first + count // 2 - window // 2)
+        hi = min(len(noise_power), lo + window)
+        sigma2 = (cumulative[hi] - cumulative[lo]) / (hi - lo)
+        statistic = peak / (count * sigma2)
+        period_s = float(np.mean(rover.samples[first:first + count])) / fs_hz
+        amplitude2 = (peak - count * sigma2) / count**2
+        cn0 = 10 * math.log10(amplitude2 / (sigma2 * period_s)) if amplitude2 > 0 else np.nan
+        # The reference's delay relative to its NCO, from its coherent code profile.
+        profile = np.abs((reference.values[first:first + count] * wipe[first:first + count, None]).sum(axis=0)) ** 2
+        r = int(np.argmax(profile))
+        r_frac = _core.block_find_peak(profile[None, :].astype(np.float32))[4]
+        ref_delay = offsets[r] + r_frac * config.code_step_chips
+        rover_delay = offsets[c] + c_frac * config.code_step_chips
+        segments = seg[first:first + count]
+        # The reference's C/N0 over the block from the same bank: mean prompt power minus its noise floor.
+        ref_sigma2 = (reference_noise[hi] - reference_noise[lo]) / (hi - lo)
+        ref_signal = (reference_power[first + count] - reference_power[first]) / count - ref_sigma2
+        ref_cn0 = 10 * math.log10(ref_signal / (ref_sigma2 * period_s)) if ref_signal > 0 else np.nan
+        ref_doppler = reference_block_doppler(replica, segments, mid[first:first + count])
+        rows.append((span.time_s, count, rover_delay, ref_delay, dopplers[f] + f_frac * config.doppler_step_hz, ref_doppler,
+                     cn0, ref_cn0, statistic, threshold, statistic > threshold,
+                     bool(on_edge)))
+    table = pd.DataFrame(rows, columns=["receiver_time_s", "periods", "rover_code_offset_chips", "reference_code_offset_chips",
+                                        "differential_doppler_hz", "reference_doppler_hz", "cn0_dbhz", "reference_cn0_dbhz",
+                                        "detection_statistic", "threshold", "detected", "peak_on_edge"])
+    table.insert(0, "prn", replica.prn)
+    table["differential_code_chips"] = table.rover_code_offset_chips - table.reference_code_offset_chips
+    table["differential_code_m"] = table.differential_code_chips * CHIP_M
+    table["doppler_hz"] = table.differential_doppler_hz + table.reference_doppler_hz  # Equation 4-12
+    table["cross_correlation_prn"] = 0
+    return table[BLOCK_COLUMNS]
+
+
+def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig, margin_db: float = 10.0) -> pd.DataFrame:
+    """Set `cross_correlation_prn` of each block to the strongest other satellite of the same epoch whose
+    C/A cross-correlation line (the Doppler difference modulo 1 kHz) falls within the Doppler span plus
+    five resolution cells (5/T_c, where the block's window sidelobes are still only ~−25 dB) and whose rover
+    C/N0 is at most `margin_db` below this satellite's: such a line is coherent over the block and can pull
+    the estimate (0 where none). The reach is at least 60 Hz: the data bits spread each line over about
+    ±50 Hz whatever T_c."""
+    out = blocks.copy()
+    out["cross_correlation_prn"] = 0
+    if out.empty:
+        return out
+    reach = config.doppler_span_hz + max(5.0 / config.coherent_s, 60.0)
+    for _, rows in out.groupby("receiver_time_s"):
+        if len(rows) < 2:
+            continue
+        doppler = rows.reference_doppler_hz.to_numpy()
+        cn0 = np.nan_to_num(rows.cn0_dbhz.to_numpy(), nan=-np.inf)
+        prns = rows.prn.to_numpy()
+        beat = np.abs((doppler[:, None] - doppler[None, :] + 500.0) % 1000.0 - 500.0)
+        strong = cn0[None, :] >= cn0[:, None] - margin_db
+        candidate = (beat <= reach) & strong & ~np.eye(len(rows), dtype=bool)
+        power = np.where(candidate, cn0[None, :], -np.inf)
+        worst = np.argmax(power, axis=1)
+        out.loc[rows.index, "cross_correlation_prn"] = np.where(candidate.any(axis=1), prns[worst], 0)
+    return out
+
+
+BLOCK_COLUMNS = ["prn", "receiver_time_s", "periods", "differential_doppler_hz", "differential_code_chips",
+                 "differential_code_m", "doppler_hz", "reference_doppler_hz", "cn0_dbhz", "reference_cn0_dbhz",
+                 "detected", "detection_statistic", "threshold", "rover_code_offset_chips",
+                 "reference_code_offset_chips", "peak_on_edge", "cross_correlation_prn"]
+"""Columns of `estimate_blocks`: per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
+rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both C/N0 (the
+rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
+correlators), the
+detection decision and statistic (peak energy over the noise floor) against its threshold, and the rover's
+and reference's code offsets from the replica (chips; the rover's pseudorange is the reference's plus the
+rover offset); cross_correlation_prn is 0 or the satellite whose C/A cross-correlation may bias the block
+(`flag_cross_correlation`)."""
+
+
+def reference_block_doppler(replica: Replica, segments: np.ndarray, mid_times_s: np.ndarray) -> float:
+    """The reference's Doppler over a block: the mean NCO frequency, plus the slope of the reference PLL's
+    phase error where every segment of the block is in the PLL state (the NCO lags the true phase by that
+    error)."""
+    freq = replica.carrier_freq_hz[segments] - replica.if_hz
+    doppler = float(np.mean(freq))
+    errors = replica.phase_error_cycles[segments]
+    if np.all(np.isfinite(errors)):
+        unique, index = np.unique(segments, return_index=True)
+        if unique.size >= 3:
+            t = np.array([mid_times_s[segments == s].mean() for s in unique])
+            doppler += float(np.polyfit(t - t.mean(), errors[index], 1)[0])
+    return doppler

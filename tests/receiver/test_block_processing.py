@@ -1,0 +1,135 @@
+"""Reference-assisted block processing (issue 6): the correlator comb against direct numpy correlation,
+the configuration, block placement, and estimates on test signals with known differential Doppler,
+code delay and C/N0."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from indoorgnss import _core
+from indoorgnss.receiver.acquisition_reference import ca_code
+from indoorgnss.errors import ConfigurationError
+from indoorgnss.receiver.block_processing import (BlockConfig, PeriodTable, block_spans, correlate_stream,
+                                                  estimate_blocks, grid_false_alarm_threshold, replica_open_loop)
+from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+
+FS = 5e6
+IF = 0.42e6
+
+
+def test_defaults_are_table_5_2_and_bad_values_are_refused():
+    config = BlockConfig()
+    assert (config.coherent_s, config.doppler_span_hz, config.doppler_step_hz, config.code_span_chips,
+            config.code_step_chips) == (0.1, 10.0, 0.2, 0.24, 0.02)
+    assert len(config.doppler_offsets_hz) == 101 and config.doppler_offsets_hz[0] == pytest.approx(-10.0)
+    # 5-ms sub-blocks lose sinc²(10 Hz · 5 ms) = 0.036 dB at the grid's edge; 6 ms would lose 0.052 dB.
+    assert config.subblock_periods == 5
+    assert 10.5 < config.threshold() < 11.5
+    for bad in [dict(coherent_s=0.01), dict(coherent_s=0.6), dict(code_span_chips=1.0), dict(doppler_step_hz=0),
+                dict(rate_hz=0), dict(false_alarm_probability=1.0)]:
+        with pytest.raises(ConfigurationError):
+            BlockConfig(**bad)
+
+
+def _signal(satellites, seconds, noise_seed, noise_sigma=1.0):
+    """Satellites (bits fixed by seed 1) plus independent complex white noise of the given seed."""
+    clean = synthesize_test_signal(satellites, TestSignalConfig(fs_hz=FS, if_hz=IF, noise_sigma=0.0, seed=1), seconds)
+    rng = np.random.default_rng(noise_seed)
+    noise = (rng.standard_normal(clean.size) + 1j * rng.standard_normal(clean.size)) * (noise_sigma / math.sqrt(2))
+    return (clean + noise).astype(np.complex64)
+
+
+def test_comb_equals_direct_numpy_correlation():
+    x = _signal([TestSatellite(9, 800.0, 200.3, 45.0)], 0.004, noise_seed=3)
+    replica = replica_open_loop(9, 790.0, 200.1, FS, IF, x.size)
+    out, = _core.block_correlate_periods([x], 0, FS, 9, replica.start_sample, replica.code_phase_chips, replica.code_rate_cps,
+                                        replica.carrier_cycles, replica.carrier_freq_hz, replica.end_sample, 0.1, 0.05)
+    code = np.array(ca_code(9), dtype=np.float64)
+    step = replica.code_rate_cps[0] / FS
+    for k, epoch in enumerate(out["epoch_sample"]):
+        n = np.arange(math.ceil(epoch), math.ceil(epoch) + out["samples"][k])
+        cycles = replica.carrier_cycles[0] + replica.carrier_freq_hz[0] * (n - int(replica.start_sample[0])) / FS
+        wiped = x[n].astype(np.complex128) * np.exp(-2j * np.pi * cycles)
+        for j, delta in enumerate(out["offsets_chips"]):
+            chips = np.floor((n - epoch) * step - delta).astype(int) % 1023
+            direct = np.sum(wiped * code[chips])
+            assert abs(out["values"][k, j] - direct) < 0.05 + 1e-4 * abs(direct), (k, delta)
+        for j, shift in enumerate(_core.block_quiet_shifts(9)):
+            chips = (np.floor((n - epoch) * step).astype(int) + shift) % 1023
+            assert abs(out["noise"][k, j] - np.sum(wiped * code[chips])) < 0.05
+
+
+def test_open_loop_segments_start_at_code_epochs():
+    replica = replica_open_loop(5, -1234.0, 345.6, FS, IF, int(2.5 * FS), segment_s=1.0)
+    step = replica.code_rate_cps[0] / FS
+    assert len(replica.start_sample) == 3
+    assert np.all((replica.code_phase_chips >= 0) & (replica.code_phase_chips < step))
+    # The epoch of code period k lies 345.6 chips (at the code rate) plus k periods after sample 0.
+    epoch0 = replica.start_sample[0] - replica.code_phase_chips[0] / step
+    assert epoch0 == pytest.approx(345.6 / step, abs=1e-6)
+
+
+def test_blocks_sit_on_the_epoch_grid_and_skip_unusable_periods():
+    mid = (np.arange(2000) + 0.5) * 1e-3 + 0.0123
+    usable = np.ones(2000, bool)
+    usable[1000] = False
+    spans = block_spans(mid, usable, BlockConfig())
+    assert np.allclose(spans.time_s, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9])
+    assert set(spans.periods) == {100}
+    start = block_spans(mid, usable, BlockConfig(coherent_s=0.04, rate_hz=25), from_start=True)
+    assert start.first_period.iloc[0] == 0 and start.time_s.iloc[0] == pytest.approx(0.0123 + 0.02)
+
+
+@pytest.fixture(scope="module")
+def tone_blocks():
+    """2 s of one satellite at the reference (50 dB-Hz) and at the rover (2.3 Hz higher, 0.07 chip later,
+    `cn0` dB-Hz), independent noise; the replica is open loop and 4 Hz off the true Doppler."""
+    doppler, delay = 1500.0, 123.4
+    seconds = 2.0
+    reference = _signal([TestSatellite(12, doppler, delay, 50.0, 0.5)], seconds, noise_seed=11)
+    results = {}
+    for cn0 in (40.0, 30.0, -100.0):
+        rover = _signal([TestSatellite(12, doppler + 2.3, delay + 0.07, cn0, -1.0)], seconds, noise_seed=12)
+        replica = replica_open_loop(12, doppler - 4.0, delay, FS, IF, reference.size)
+        config = BlockConfig(false_alarm_probability=1e-3)
+        read = lambda x: (lambda first, count: x[first:first + count])
+        ref_table = correlate_stream(read(reference), replica, FS, config)
+        rov_table = correlate_stream(read(rover), replica, FS, config)
+        results[cn0] = estimate_blocks(rov_table, ref_table, replica, FS, config)
+    return results
+
+
+def test_blocks_recover_the_differential_doppler_code_delay_and_cn0(tone_blocks):
+    blocks = tone_blocks[40.0]
+    assert len(blocks) == 19 and blocks.detected.all()
+    # Eq 3-7 at 40 dB-Hz over 100 ms: 0.123 Hz; the mean of 19 blocks is within 4 sigma of 2.3 Hz.
+    sigma = math.sqrt(6 / (0.1**3 * 1e4)) / (2 * math.pi)
+    assert abs(blocks.differential_doppler_hz.mean() - 2.3) < 4 * sigma / math.sqrt(len(blocks))
+    assert blocks.differential_doppler_hz.std() < 1.5 * sigma
+    assert abs(blocks.differential_code_chips.mean() - 0.07) < 0.005
+    assert abs(blocks.cn0_dbhz.mean() - 40.0) < 0.5
+    assert abs(blocks.reference_cn0_dbhz.mean() - 50.0) < 0.5
+    # The rover's absolute Doppler is the reference's plus f_rr; the reference's here is the replica's.
+    assert np.allclose(blocks.doppler_hz, blocks.reference_doppler_hz + blocks.differential_doppler_hz)
+    assert np.allclose(blocks.reference_doppler_hz, 1496.0)
+
+
+def test_weak_rover_is_still_detected_and_noise_is_not(tone_blocks):
+    assert tone_blocks[30.0].detected.mean() == 1.0
+    assert abs(tone_blocks[30.0].cn0_dbhz.mean() - 30.0) < 1.0
+    noise = tone_blocks[-100.0]
+    assert noise.detected.sum() <= 1  # pfa 1e-3 over 19 blocks: P(≥ 2) < 2e-4
+
+
+@pytest.mark.parametrize("coherent_s, code_step, pfa", [(0.1, 0.02, 0.01), (0.05, 0.05, 0.01), (0.2, 0.02, 0.01), (0.1, 0.02, 0.001)])
+def test_the_closed_form_threshold_matches_a_monte_carlo_of_the_grid(coherent_s, code_step, pfa):
+    """The Rice/Pickands closed form against max(4000, 10/P_fa) noise blocks through the search (fitted
+    tail, at least 10 exceedances at P_fa): within 0.3 of a level, i.e. a false-alarm probability within a
+    factor e^0.3 = 1.35."""
+    config = BlockConfig(coherent_s=coherent_s, code_step_chips=code_step, false_alarm_probability=pfa)
+    simulated = grid_false_alarm_threshold(coherent_s, config.doppler_span_hz, config.doppler_step_hz, config.code_span_chips,
+                                           code_step, config.subblock_periods, pfa, trials=max(4000, int(10 / pfa)))
+    assert abs(config.threshold() - simulated) < 0.3, (config.threshold(), simulated)
