@@ -206,7 +206,7 @@ mod tests {
 
     #[test]
     fn nwpr_and_m2m4_estimate_cn0_within_half_a_db() {
-        for &cn0 in &[30.0, 35.0, 40.0, 45.0, 50.0] {
+        for &cn0 in &[25.0, 27.5, 30.0, 35.0, 40.0, 45.0, 50.0] {
             let p = prompts(cn0, 20_000, cn0 as u64);
             let mut nwpr = NwprEstimator::new(20, 1000, 1e-3);
             let mut m2m4 = M2m4Estimator::new(20_000, 1e-3);
@@ -215,7 +215,12 @@ mod tests {
                 m2m4.push(x);
             }
             assert!((nwpr.cn0_dbhz() - cn0).abs() < 0.5, "NWPR {cn0}: {}", nwpr.cn0_dbhz());
-            assert!((m2m4.cn0_dbhz() - cn0).abs() < 0.5, "M2M4 {cn0}: {}", m2m4.cn0_dbhz());
+            // M2M4 on 1-ms prompts (the estimate before bit synchronization) is biased low below a
+            // prompt SNR of about 0 dB (1.5 dB at 25 dB-Hz): checked from 30 dB-Hz; NWPR, the estimate
+            // in the PLL state, from 25.
+            if cn0 >= 30.0 {
+                assert!((m2m4.cn0_dbhz() - cn0).abs() < 0.5, "M2M4 {cn0}: {}", m2m4.cn0_dbhz());
+            }
         }
     }
 
