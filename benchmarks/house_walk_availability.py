@@ -27,6 +27,25 @@ from indoorgnss.sim.scenario import with_overrides
 from indoorgnss.sim.simulate import simulate
 
 
+ACQUISITION = AcquisitionSettings(coherent_ms=4, noncoherent=10)
+"""The start-up acquisition of the rover stream (4 ms × 10, outdoors)."""
+
+
+def rover_tracks(source):
+    """The standard receiver on one stream: acquire at the start, track with reacquisition. Returns the
+    acquisition results and `track`'s {prn: DataFrame}."""
+    found = acquire_source(source, settings=ACQUISITION)
+    return found, track(source, None, None, found)
+
+
+def pll_at(frame: pd.DataFrame, times_s: np.ndarray) -> np.ndarray:
+    """Whether a channel's latest record at or before each receiver time (s) is in the PLL state."""
+    if frame.empty:
+        return np.zeros(len(times_s), dtype=bool)
+    index = np.searchsorted(frame["time_s"].to_numpy(), np.asarray(times_s), side="right") - 1
+    return (index >= 0) & (frame["state"].to_numpy()[np.clip(index, 0, None)] == STATE_PLL)
+
+
 def availability_table(truth: pd.DataFrame, tracks: dict[int, pd.DataFrame]) -> pd.DataFrame:
     """The Table 5.5-shaped rows from the simulator's truth and the rover's tracking records."""
     t0 = truth["tow_s"].min()
@@ -35,13 +54,7 @@ def availability_table(truth: pd.DataFrame, tracks: dict[int, pd.DataFrame]) -> 
     indoor = rover[rover.environment != "outdoor"]
     rows = []
     for prn, epochs in indoor.groupby("prn"):
-        frame = tracks.get(prn, pd.DataFrame())
-        if frame.empty:
-            tracking = np.zeros(len(epochs), dtype=bool)
-        else:
-            index = np.searchsorted(frame["time_s"].to_numpy(), epochs["t"].to_numpy(), side="right") - 1
-            states = frame["state"].to_numpy()
-            tracking = (index >= 0) & (states[np.clip(index, 0, None)] == STATE_PLL)
+        tracking = pll_at(tracks.get(prn, pd.DataFrame()), epochs["t"].to_numpy())
         lost_cn0 = epochs["cn0_dbhz"].to_numpy()[~tracking]
         ref = reference[(reference.prn == prn) & reference.t.isin(epochs.t)]
         rows.append({
@@ -66,8 +79,7 @@ def main() -> None:
         result = simulate(scenario, folder)
         simulated = time.perf_counter()
         source = open_if(result.files["metadata"], stream="rover")
-        found = acquire_source(source, settings=AcquisitionSettings(coherent_ms=4, noncoherent=10))
-        tracks = track(source, None, None, found)
+        found, tracks = rover_tracks(source)
         truth = pd.read_csv(result.files["truth_observations"])
     table = availability_table(truth, tracks)
     if table.empty:

@@ -20,6 +20,11 @@ BENCHMARKS = (
     ("simulator_speed.py", ["--seconds", "2"]),
     ("tracking_speed.py", ["--seconds", "1"]),
     ("sim_speed.py", ["--quick"]),
+    ("open_sky_accuracy.py", ["--quick"]),
+    ("rr_doppler_accuracy.py", ["--quick"]),
+    ("gnss_sdr_comparison.py", ["--seconds", "50"]),
+    ("rr_speed.py", ["--quick"]),
+    ("rr_basement_availability.py", ["--quick"]),
 )
 
 

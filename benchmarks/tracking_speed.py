@@ -21,19 +21,29 @@ FS_HZ = 5e6
 IF_HZ = 0.42e6
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=4.0, help="seconds of signal to track")
-    args = parser.parse_args()
+def test_signal(seconds: float):
+    """The benchmark's signal (ten satellites at 45 dB-Hz, complex64 at FS_HZ) and its satellites."""
     satellites = random_satellites(10, 45.0, seed=2)
-    samples = synthesize_test_signal(satellites, TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=1), args.seconds)
+    return synthesize_test_signal(satellites, TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=1), seconds), satellites
+
+
+def time_tracking(samples, satellites) -> tuple[float, list]:
+    """Wall seconds for one channel per satellite fed 100-ms blocks one after the other, and the channels."""
     channels = [new_channel(s.prn, FS_HZ, IF_HZ, s.doppler_hz + 50.0, s.code_phase_chips + 0.2) for s in satellites]
     block = int(0.1 * FS_HZ)
     started = time.perf_counter()
     for first in range(0, samples.size, block):
         for channel in channels:
             channel.process(samples[first:first + block], first)
-    tracking_s = time.perf_counter() - started
+    return time.perf_counter() - started, channels
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=4.0, help="seconds of signal to track")
+    args = parser.parse_args()
+    samples, satellites = test_signal(args.seconds)
+    tracking_s, channels = time_tracking(samples, satellites)
     started = time.perf_counter()
     acquire(samples, FS_HZ, IF_HZ, [s.prn for s in satellites], AcquisitionSettings(), threads=1)
     acquisition_s = time.perf_counter() - started

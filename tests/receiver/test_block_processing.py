@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from indoorgnss import _core
@@ -133,3 +134,35 @@ def test_the_closed_form_threshold_matches_a_monte_carlo_of_the_grid(coherent_s,
     simulated = grid_false_alarm_threshold(coherent_s, config.doppler_span_hz, config.doppler_step_hz, config.code_span_chips,
                                            code_step, config.subblock_periods, pfa, trials=max(4000, int(10 / pfa)))
     assert abs(config.threshold() - simulated) < 0.3, (config.threshold(), simulated)
+
+
+class _ArraySource:
+    """An in-memory stream with the IfSource interface process_rover uses."""
+
+    def __init__(self, samples):
+        self.samples, self.fs_hz, self.if_hz, self.sample_count = samples, FS, IF, samples.size
+
+    def read_samples(self, first, count):
+        return self.samples[first:first + count]
+
+
+def test_streamed_processing_equals_processing_at_once():
+    """process_rover reads both streams a window at a time for every satellite and keeps only the periods
+    its next blocks need; the blocks are those of correlating each satellite's whole recording at once."""
+    from indoorgnss.receiver.block_processing import correlate_streams, flag_cross_correlation
+    from indoorgnss.receiver.reference_rover import process_rover
+
+    sats = [TestSatellite(12, 1500.0, 123.4, 50.0, 0.5), TestSatellite(5, -800.0, 700.1, 48.0, 1.0)]
+    reference = _signal(sats, 2.5, noise_seed=21)
+    rover = _signal([TestSatellite(12, 1502.0, 123.5, 35.0), TestSatellite(5, -801.0, 700.0, 30.0)], 2.5, noise_seed=22)
+    replicas = {s.prn: replica_open_loop(s.prn, s.doppler_hz + 3.0, s.code_phase_chips, FS, IF, reference.size) for s in sats}
+    config = BlockConfig(chunk_s=0.07, rate_hz=20.0)
+    streamed = process_rover(_ArraySource(reference), _ArraySource(rover), replicas, config)
+    read = lambda x: (lambda first, count: x[first:first + count])
+    at_once = []
+    for replica in replicas.values():
+        ref_table, rov_table = correlate_streams([read(reference), read(rover)], replica, FS, config)
+        at_once.append(estimate_blocks(rov_table, ref_table, replica, FS, config))
+    at_once = flag_cross_correlation(pd.concat(at_once, ignore_index=True), config)
+    assert len(streamed) == len(at_once) == 2 * 47  # blocks every 50 ms, 100 ms long, in 2.5 s
+    pd.testing.assert_frame_equal(streamed.reset_index(drop=True), at_once.sort_values(["prn", "receiver_time_s"]).reset_index(drop=True))

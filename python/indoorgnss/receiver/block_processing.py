@@ -54,8 +54,8 @@ class BlockConfig:
     grid's edge is under 0.05 dB."""
     min_reference_cn0_dbhz: float = 30.0
     """Reference channels weaker than this (tracking estimate) do not assist a block."""
-    chunk_s: float = 1.0
-    """Samples read per call of the correlator bank, s (memory only)."""
+    chunk_s: float = 0.25
+    """Samples of both streams read at a time (and shared by every satellite), s."""
 
     def __post_init__(self) -> None:
         checks = [
@@ -192,7 +192,7 @@ def replica_from_tracking(frame: pd.DataFrame, fs_hz: float, if_hz: float) -> Re
 
 
 def replica_open_loop(prn: int, doppler_hz: float, code_delay_chips: float, fs_hz: float, if_hz: float,
-                      sample_count: int, cn0_dbhz: float = 99.0, segment_s: float = 1.0) -> Replica:
+                      sample_count: int, cn0_dbhz: float = 99.0, segment_s: float = 0.02) -> Replica:
     """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
     reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
     rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / L1_FREQUENCY_HZ)
@@ -257,14 +257,19 @@ def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig
         if progress is not None:
             progress(last)
         i = j
-    return [PeriodTable(
-        epoch_sample=np.concatenate([p[0][s]["epoch_sample"] for p in parts]),
-        samples=np.concatenate([p[0][s]["samples"] for p in parts]),
-        values=np.concatenate([p[0][s]["values"] for p in parts]),
-        noise=np.concatenate([p[0][s]["noise"] for p in parts]),
-        offsets_chips=parts[0][0][s]["offsets_chips"],
-        segment=np.concatenate([p[1] for p in parts]),
-    ) for s in range(len(reads))]
+    return [concatenate_tables([table_from_core(outs[s], segment) for outs, segment in parts]) for s in range(len(reads))]
+
+
+def concatenate_tables(parts: list[PeriodTable]) -> PeriodTable:
+    """The periods of consecutive PeriodTables as one."""
+    return PeriodTable(*(np.concatenate([getattr(p, name) for p in parts]) for name in
+                         ("epoch_sample", "samples", "values", "noise")), parts[0].offsets_chips,
+                       np.concatenate([p.segment for p in parts]))
+
+
+def table_from_core(out: dict, segment: np.ndarray) -> PeriodTable:
+    """A PeriodTable from one stream's output of `block_correlate_periods` and the periods' segment indices."""
+    return PeriodTable(out["epoch_sample"], out["samples"], out["values"], out["noise"], out["offsets_chips"], segment)
 
 
 def correlate_stream(read, replica: Replica, fs_hz: float, config: BlockConfig, progress=None) -> PeriodTable:
@@ -272,20 +277,27 @@ def correlate_stream(read, replica: Replica, fs_hz: float, config: BlockConfig, 
     return correlate_streams([read], replica, fs_hz, config, progress)[0]
 
 
-def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig, from_start: bool = False) -> pd.DataFrame:
+def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig, from_start: bool = False,
+                origin_s: float | None = None, centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
     """Blocks centred on multiples of 1/rate_hz (the observation epochs of the standard receiver), or, with
-    `from_start`, every 1/rate_hz from the first period on (for recordings shorter than an epoch): the
-    periods whose mid time lies within ±T_c/2 of the centre, kept when at least 95 % of T_c is present
-    and every period is usable."""
+    `from_start`, every 1/rate_hz from `origin_s` (default: the first period's start plus T_c/2; for
+    recordings shorter than an epoch): the periods whose mid time lies within ±T_c/2 of the centre, kept
+    when at least 95 % of T_c is present and every period is usable. `centres_between` = (low, high)
+    keeps only the centres in (low, high] (blocks made window by window)."""
     if mid_times_s.size == 0:
         return pd.DataFrame(columns=["time_s", "first_period", "periods"])
     half = config.coherent_s / 2
+    rate = config.rate_hz
     if from_start:
-        origin = mid_times_s[0] - 0.5e-3 + half
-        centres = origin + np.arange(0, math.floor((mid_times_s[-1] + 0.5e-3 + 1e-6 - half - origin) * config.rate_hz) + 1) / config.rate_hz
+        origin = mid_times_s[0] - 0.5e-3 + half if origin_s is None else origin_s
+        k0 = math.ceil((mid_times_s[0] - 0.5e-3 + half - origin) * rate - 1e-6)
+        k1 = math.floor((mid_times_s[-1] + 0.5e-3 + 1e-6 - half - origin) * rate)
+        centres = origin + np.arange(k0, k1 + 1) / rate
     else:
-        centres = np.arange(math.ceil((mid_times_s[0] + half) * config.rate_hz),
-                            math.floor((mid_times_s[-1] - half) * config.rate_hz + 1e-6) + 1) / config.rate_hz
+        centres = np.arange(math.ceil((mid_times_s[0] + half) * rate), math.floor((mid_times_s[-1] - half) * rate + 1e-6) + 1) / rate
+    if centres_between is not None:
+        low, high = centres_between
+        centres = centres[(centres > low + 1e-9) & (centres <= high + 1e-9)]
     first = np.searchsorted(mid_times_s, centres - half, side="left")
     stop = np.searchsorted(mid_times_s, centres + half, side="left")
     bad = np.concatenate([[0], np.cumsum(~usable)])
@@ -301,9 +313,10 @@ def _vertex(a: float, b: float, c: float) -> float:
 
 
 def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
-                    config: BlockConfig, from_start: bool = False) -> pd.DataFrame:
-    """One row per block of the rover's differential estimates (see `BLOCK_COLUMNS`; `from_start` as in
-    `block_spans`)."""
+                    config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
+                    centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
+    """One row per block of the rover's differential estimates (see `BLOCK_COLUMNS`; the blocks are placed
+    as `block_spans` places them)."""
     if not np.array_equal(rover.epoch_sample, reference.epoch_sample):
         raise ConfigurationError(f"PRN {replica.prn}: the two streams' periods differ (not one replica?)")
     mid = (rover.epoch_sample + 0.5 * rover.samples) / fs_hz
@@ -313,7 +326,7 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
     seg = rover.segment
     usable = (magnitude > 0) & replica.reference_locked[seg] & (replica.reference_cn0_dbhz[seg] >= config.min_reference_cn0_dbhz)
     wipe = np.where(magnitude > 0, np.conj(prompt) / np.where(magnitude > 0, magnitude, 1), 0).astype(np.complex64)
-    spans = block_spans(mid, usable, config, from_start)
+    spans = block_spans(mid, usable, config, from_start, origin_s, centres_between)
     if spans.empty:
         return pd.DataFrame(columns=BLOCK_COLUMNS)
     dopplers = config.doppler_offsets_hz
@@ -338,8 +351,10 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
             peak = max(peak, _vertex(grid[f - 1, c], grid[f, c], grid[f + 1, c]))
         if 0 < c < grid.shape[1] - 1:
             peak = max(peak, _vertex(grid[f, c - 1], grid[f, c], grid[f, c + 1]))
+        # The noise window is centred on the block and clipped at the data's ends (so that the periods
+        # within noise_window_s/2 of a block suffice to estimate it).
         lo = max(0, first + count // 2 - window // 2)
-        hi = min(len(noise_power), lo + window)
+        hi = min(len(noise_power), first + count // 2 + window // 2)
         sigma2 = (cumulative[hi] - cumulative[lo]) / (hi - lo)
         statistic = peak / (count * sigma2)
         period_s = float(np.mean(rover.samples[first:first + count])) / fs_hz
@@ -371,27 +386,32 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
     return table[BLOCK_COLUMNS]
 
 
-def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig, margin_db: float = 10.0) -> pd.DataFrame:
+GOLD_CROSS_CORRELATION_DB = 23.9
+"""How far below a C/A signal its strongest cross-correlation with another C/A code lies (63/1023)."""
+
+
+def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.DataFrame:
     """Set `cross_correlation_prn` of each block to the strongest other satellite of the same epoch whose
     C/A cross-correlation line (the Doppler difference modulo 1 kHz) falls within the Doppler span plus
-    five resolution cells (5/T_c, where the block's window sidelobes are still only ~−25 dB) and whose rover
-    C/N0 is at most `margin_db` below this satellite's: such a line is coherent over the block and can pull
-    the estimate (0 where none). The reach is at least 60 Hz: the data bits spread each line over about
-    ±50 Hz whatever T_c."""
+    five resolution cells (5/T_c, at least 60 Hz: the data bits spread each line over about ±50 Hz) and
+    whose line can stand out of the block's noise: its C/N0 less 23.9 dB (the Gold codes' worst
+    cross-correlation) integrated over T_c reaches 0 dB. Such a line is coherent over the block and can
+    pull the estimate (0 where none)."""
     out = blocks.copy()
     out["cross_correlation_prn"] = 0
     if out.empty:
         return out
     reach = config.doppler_span_hz + max(5.0 / config.coherent_s, 60.0)
+    floor_dbhz = GOLD_CROSS_CORRELATION_DB - 10 * math.log10(config.coherent_s)
     for _, rows in out.groupby("receiver_time_s"):
         if len(rows) < 2:
             continue
         doppler = rows.reference_doppler_hz.to_numpy()
-        cn0 = np.nan_to_num(rows.cn0_dbhz.to_numpy(), nan=-np.inf)
+        cn0 = np.nan_to_num(rows.cn0_dbhz.to_numpy(dtype=float), nan=-np.inf)
         prns = rows.prn.to_numpy()
         beat = np.abs((doppler[:, None] - doppler[None, :] + 500.0) % 1000.0 - 500.0)
-        strong = cn0[None, :] >= cn0[:, None] - margin_db
-        candidate = (beat <= reach) & strong & ~np.eye(len(rows), dtype=bool)
+        audible = np.broadcast_to(cn0[None, :] >= floor_dbhz, beat.shape)
+        candidate = (beat <= reach) & audible & ~np.eye(len(rows), dtype=bool)
         power = np.where(candidate, cn0[None, :], -np.inf)
         worst = np.argmax(power, axis=1)
         out.loc[rows.index, "cross_correlation_prn"] = np.where(candidate.any(axis=1), prns[worst], 0)

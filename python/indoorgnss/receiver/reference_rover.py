@@ -12,10 +12,10 @@ import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
-from indoorgnss.receiver.block_processing import (BLOCK_COLUMNS, CHIP_M, BlockConfig, Replica, correlate_stream,
-                                                  correlate_streams,
-                                                  estimate_blocks, flag_cross_correlation, replica_from_tracking,
-                                                  replica_open_loop)
+from indoorgnss import _core
+from indoorgnss.receiver.block_processing import (BLOCK_COLUMNS, CHIP_M, BlockConfig, PeriodTable, Replica,
+                                                  concatenate_tables, estimate_blocks, flag_cross_correlation,
+                                                  replica_from_tracking, replica_open_loop, table_from_core)
 from indoorgnss.receiver.pipeline import ReceiverRun, run_receiver
 
 OPEN_LOOP_BELOW_S = 1.0
@@ -42,10 +42,6 @@ class ReferenceRoverRun:
     observations: pd.DataFrame
     """The rover observation table, `ROVER_COLUMNS`."""
     open_loop: bool
-
-
-def _reader(source, count: int):
-    return lambda first, n: np.ascontiguousarray(source.read_samples(first, min(n, count - first)), dtype=np.complex64)
 
 
 def check_streams(reference, rover) -> None:
@@ -95,31 +91,104 @@ def rover_observations(blocks: pd.DataFrame, reference_observations: pd.DataFram
     return out[ROVER_COLUMNS].sort_values(["receiver_time_s", "prn"], kind="stable").reset_index(drop=True)
 
 
+EMIT_EVERY_S = 1.0
+"""Blocks are estimated once this much new signal is covered (the per-call cost is mostly fixed)."""
+
+
+class _Satellite:
+    """One satellite's periods not yet needed by no future block, and where its next block may start."""
+
+    def __init__(self, replica: Replica, rover_replica: Replica):
+        self.replica = replica
+        self.rover_replica = rover_replica
+        self.starts = replica.start_sample.astype(np.int64)
+        self.ends = np.append(self.starts[1:], replica.end_sample)
+        self.next_segment = 0
+        self.reference: list[PeriodTable] = []
+        self.rover: list[PeriodTable] = []
+        self.done_until_s = -np.inf
+        self.origin_s: float | None = None
+
+
+def _correlate_window(sat: _Satellite, buffers, first_sample: int, last_segment: int, fs: float, config: BlockConfig) -> None:
+    """Correlate the satellite's segments next_segment..last_segment with both streams' samples (`buffers`,
+    starting at `first_sample`) and keep the periods."""
+    i, j = sat.next_segment, last_segment
+    args = lambda r: (first_sample, fs, r.prn, r.start_sample[i:j], r.code_phase_chips[i:j], r.code_rate_cps[i:j],
+                      r.carrier_cycles[i:j], r.carrier_freq_hz[i:j], int(sat.ends[j - 1]), config.code_span_chips,
+                      config.code_step_chips)
+    if sat.rover_replica is sat.replica:
+        outs = _core.block_correlate_periods(list(buffers), *args(sat.replica))
+    else:
+        outs = (_core.block_correlate_periods([buffers[0]], *args(sat.replica))[0],
+                _core.block_correlate_periods([buffers[1]], *args(sat.rover_replica))[0])
+    segment = i + np.searchsorted(sat.starts[i:j], np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
+    sat.reference.append(table_from_core(outs[0], segment))
+    sat.rover.append(table_from_core(outs[1], segment))
+    sat.next_segment = j
+
+
+def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> pd.DataFrame:
+    """Estimate the blocks whose span and noise window the kept periods cover (all that remain when
+    `final`), then drop the periods no later block needs."""
+    if not sat.rover or sum(len(t.samples) for t in sat.rover) == 0:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    reference, rover = concatenate_tables(sat.reference), concatenate_tables(sat.rover)
+    mid = (rover.epoch_sample + 0.5 * rover.samples) / fs
+    half = config.coherent_s / 2
+    if sat.origin_s is None:
+        sat.origin_s = mid[0] - 0.5e-3 + half
+    reach = max(half, config.noise_window_s / 2) + 2e-3
+    high = np.inf if final else mid[-1] - reach
+    if not final and high - max(sat.done_until_s, mid[0]) < EMIT_EVERY_S:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)  # wait for more periods (fewer, larger estimate calls)
+    blocks = estimate_blocks(rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high))
+    if not final:
+        sat.done_until_s = high
+        keep = mid >= high - reach
+        first = int(np.argmax(keep)) if keep.any() else len(mid)
+        sat.reference = [PeriodTable(*(getattr(reference, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                                     reference.offsets_chips, reference.segment[first:])]
+        sat.rover = [PeriodTable(*(getattr(rover, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                                 rover.offsets_chips, rover.segment[first:])]
+    return blocks
+
+
 def process_rover(reference_source, rover_source, replicas: dict[int, Replica], config: BlockConfig,
                   progress=None, from_start: bool = False) -> pd.DataFrame:
     """Block-process the rover for every replica: `BLOCK_COLUMNS` rows (blocks placed as `block_spans`
-    places them). `progress(done, total)` counts samples over all satellites."""
+    places them). Both streams are read once, `config.chunk_s` at a time, for all satellites; each
+    satellite keeps only the periods its next blocks need (memory bounded by T_c and the noise window).
+    `progress(done, total)` counts samples."""
     fs = reference_source.fs_hz
     count = min(reference_source.sample_count, rover_source.sample_count)
-    total = sum(int(r.end_sample - r.start_sample[0]) for r in replicas.values())
-    done = 0
+    satellites = [_Satellite(r, shift_replica_if(r, rover_source.if_hz, fs)) for r in replicas.values()]
+    satellites = [sat for sat in satellites if len(sat.starts)]
+    if not satellites:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    begin = int(min(sat.starts[0] for sat in satellites))
+    finish = int(min(count, max(sat.ends[-1] for sat in satellites)))
+    step = max(1, int(round(config.chunk_s * fs)))
     tables = []
-    for prn, replica in replicas.items():
-        base = done
-        step = (lambda last, base=base, start=int(replica.start_sample[0]): progress(base + last - start, total)) if progress else None
-        if rover_source.if_hz == reference_source.if_hz:
-            reference, rover = correlate_streams([_reader(reference_source, count), _reader(rover_source, count)],
-                                                 replica, fs, config, step)
-        else:
-            reference = correlate_stream(_reader(reference_source, count), replica, fs, config)
-            rover = correlate_stream(_reader(rover_source, count), shift_replica_if(replica, rover_source.if_hz, fs), fs,
-                                     config, step)
-        tables.append(estimate_blocks(rover, reference, replica, fs, config, from_start))
-        done += int(replica.end_sample - replica.start_sample[0])
+    for window_start in range(begin, finish, step):
+        window_end = window_start + step
+        picks = [(sat, int(np.searchsorted(sat.starts, window_end, side="left"))) for sat in satellites]
+        picks = [(sat, j) for sat, j in picks if j > sat.next_segment]
+        if picks:
+            need = min(count, max(int(sat.ends[j - 1]) for sat, j in picks))
+            buffers = tuple(np.ascontiguousarray(source.read_samples(window_start, need - window_start), dtype=np.complex64)
+                            for source in (reference_source, rover_source))
+            for sat, j in picks:
+                _correlate_window(sat, buffers, window_start, j, fs, config)
+                tables.append(_emit_blocks(sat, fs, config, from_start, final=False))
+        if progress is not None:
+            progress(min(window_end, finish) - begin, finish - begin)
+    tables += [_emit_blocks(sat, fs, config, from_start, final=True) for sat in satellites]
     tables = [t for t in tables if not t.empty]
     if not tables:
         return pd.DataFrame(columns=BLOCK_COLUMNS)
-    return flag_cross_correlation(pd.concat(tables, ignore_index=True), config)
+    blocks = pd.concat(tables, ignore_index=True).sort_values(["prn", "receiver_time_s"], kind="stable").reset_index(drop=True)
+    return flag_cross_correlation(blocks, config)
 
 
 def run_reference_rover(reference_source, rover_source, *, config: BlockConfig = BlockConfig(), navigation=None,

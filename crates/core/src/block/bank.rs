@@ -189,8 +189,10 @@ impl PeriodWork {
     fn build(&mut self, n: usize, phase: f64, step: f64, comb: &CodeComb, chips: &ChipTables) {
         let sides = comb.steps_per_side;
         let s = comb.step_chips;
+        let inv_s = 1.0 / s;
         let span = sides as f64 * s;
         let inv_step = 1.0 / step;
+        let last_bin = sides.saturating_sub(1) as u32;
         for buffer in [&mut self.code, &mut self.noise_a, &mut self.noise_b] {
             buffer.resize(2 * (n + FILL), 0.0);
         }
@@ -214,7 +216,7 @@ impl PeriodWork {
                     let mut u = phase + a as f64 * step - m as f64;
                     let mut k = a;
                     while k < b && u < span {
-                        self.later.push((k as u32, ((u / s) as u32).min(sides as u32 - 1), w));
+                        self.later.push((k as u32, ((u * inv_s) as u32).min(last_bin), w));
                         k += 1;
                         u += step;
                     }
@@ -224,7 +226,7 @@ impl PeriodWork {
                     let mut v = (m + 1) as f64 - (phase + (b - 1) as f64 * step);
                     let mut k = b;
                     while k > a && v < span {
-                        self.earlier.push(((k - 1) as u32, ((v / s) as u32).min(sides as u32 - 1), w));
+                        self.earlier.push(((k - 1) as u32, ((v * inv_s) as u32).min(last_bin), w));
                         k -= 1;
                         v += step;
                     }
