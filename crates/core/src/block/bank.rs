@@ -174,6 +174,8 @@ const FILL: usize = 8;
 /// before a transition.
 #[derive(Default)]
 struct PeriodWork {
+    /// First sample of each chip, and the period's length (1024 entries).
+    bounds: Vec<u32>,
     code: Vec<f32>,
     noise_a: Vec<f32>,
     noise_b: Vec<f32>,
@@ -196,43 +198,54 @@ impl PeriodWork {
         for buffer in [&mut self.code, &mut self.noise_a, &mut self.noise_b] {
             buffer.resize(2 * (n + FILL), 0.0);
         }
+        // Chip m covers samples bounds[m]..bounds[m + 1]: the first sample whose code phase reaches m
+        // (phase is in [0, step), so chip 0 starts at sample 0). Increasing in m by construction.
+        self.bounds.resize(CA_CODE_LENGTH + 1, 0);
+        self.bounds[0] = 0;
+        for m in 1..CA_CODE_LENGTH {
+            self.bounds[m] = ((((m as f64) - phase) * inv_step).ceil() as u32).min(n as u32);
+        }
+        self.bounds[CA_CODE_LENGTH] = n as u32;
+        let (code, noise_a, noise_b) = (self.code.as_mut_ptr(), self.noise_a.as_mut_ptr(), self.noise_b.as_mut_ptr());
         self.later.clear();
         self.earlier.clear();
-        let mut a = 0usize;
         for m in 0..CA_CODE_LENGTH {
-            let b = if m + 1 == CA_CODE_LENGTH { n } else { ((((m + 1) as f64 - phase) * inv_step).ceil() as usize).clamp(a, n) };
+            let (a, b) = (self.bounds[m] as usize, self.bounds[m + 1] as usize);
             // Fill chip m's samples FILL at a time; the next chip overwrites the overhang.
             let (c, na, nb) = (chips.prompt[m], chips.noise_a[m], chips.noise_b[m]);
             let mut k = a;
             while k < b {
-                self.code[2 * k..2 * (k + FILL)].copy_from_slice(&[c; 2 * FILL]);
-                self.noise_a[2 * k..2 * (k + FILL)].copy_from_slice(&[na; 2 * FILL]);
-                self.noise_b[2 * k..2 * (k + FILL)].copy_from_slice(&[nb; 2 * FILL]);
+                // SAFETY: k < b ≤ n and the buffers hold 2·(n + FILL) values, so 2k + 2·FILL fits.
+                unsafe {
+                    std::ptr::write_unaligned(code.add(2 * k) as *mut [f32; 2 * FILL], [c; 2 * FILL]);
+                    std::ptr::write_unaligned(noise_a.add(2 * k) as *mut [f32; 2 * FILL], [na; 2 * FILL]);
+                    std::ptr::write_unaligned(noise_b.add(2 * k) as *mut [f32; 2 * FILL], [nb; 2 * FILL]);
+                }
                 k += FILL;
             }
-            if sides > 0 && b > a {
-                let w = chips.before[m];
-                if w != 0.0 {
-                    let mut u = phase + a as f64 * step - m as f64;
-                    let mut k = a;
-                    while k < b && u < span {
-                        self.later.push((k as u32, ((u * inv_s) as u32).min(last_bin), w));
-                        k += 1;
-                        u += step;
-                    }
-                }
-                let w = chips.after[m];
-                if w != 0.0 {
-                    let mut v = (m + 1) as f64 - (phase + (b - 1) as f64 * step);
-                    let mut k = b;
-                    while k > a && v < span {
-                        self.earlier.push(((k - 1) as u32, ((v * inv_s) as u32).min(last_bin), w));
-                        k -= 1;
-                        v += step;
-                    }
+            if sides == 0 || b == a {
+                continue;
+            }
+            let w = chips.before[m];
+            if w != 0.0 {
+                let mut u = phase + a as f64 * step - m as f64;
+                let mut k = a;
+                while k < b && u < span {
+                    self.later.push((k as u32, ((u * inv_s) as u32).min(last_bin), w));
+                    k += 1;
+                    u += step;
                 }
             }
-            a = b;
+            let w = chips.after[m];
+            if w != 0.0 {
+                let mut v = (m + 1) as f64 - (phase + (b - 1) as f64 * step);
+                let mut k = b;
+                while k > a && v < span {
+                    self.earlier.push(((k - 1) as u32, ((v * inv_s) as u32).min(last_bin), w));
+                    k -= 1;
+                    v += step;
+                }
+            }
         }
     }
 
