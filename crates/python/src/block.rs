@@ -123,6 +123,41 @@ fn block_find_peak(grid: PyReadonlyArray2<'_, f32>) -> PyResult<(usize, usize, f
     Ok((peak.doppler_index, peak.code_index, peak.energy, peak.doppler_fraction, peak.code_fraction, peak.on_edge))
 }
 
+/// block_find_peaks(grids) -> (doppler_index, code_index, energy, doppler_fraction, code_fraction, on_edge), each
+/// an array with one element per grid of a blocks × dopplers × offsets array (`block_find_peak` on each).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn block_find_peaks<'py>(
+    py: Python<'py>,
+    grids: numpy::PyReadonlyArray3<'py, f32>,
+) -> PyResult<(
+    Bound<'py, numpy::PyArray1<u64>>,
+    Bound<'py, numpy::PyArray1<u64>>,
+    Bound<'py, numpy::PyArray1<f64>>,
+    Bound<'py, numpy::PyArray1<f64>>,
+    Bound<'py, numpy::PyArray1<f64>>,
+    Bound<'py, numpy::PyArray1<bool>>,
+)> {
+    let shape = grids.as_array().shape().to_vec();
+    let data = grids.as_array().as_standard_layout().into_owned();
+    let (data, _) = data.into_raw_vec_and_offset();
+    let cells = shape[1] * shape[2];
+    let peaks = data
+        .chunks_exact(cells.max(1))
+        .take(shape[0])
+        .map(|grid| find_peak(grid, shape[1], shape[2]))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(PyValueError::new_err)?;
+    Ok((
+        peaks.iter().map(|p| p.doppler_index as u64).collect::<Vec<_>>().into_pyarray(py),
+        peaks.iter().map(|p| p.code_index as u64).collect::<Vec<_>>().into_pyarray(py),
+        peaks.iter().map(|p| p.energy).collect::<Vec<_>>().into_pyarray(py),
+        peaks.iter().map(|p| p.doppler_fraction).collect::<Vec<_>>().into_pyarray(py),
+        peaks.iter().map(|p| p.code_fraction).collect::<Vec<_>>().into_pyarray(py),
+        peaks.iter().map(|p| p.on_edge).collect::<Vec<_>>().into_pyarray(py),
+    ))
+}
+
 /// block_quiet_shifts(prn) -> the two code delays (chips) of the noise correlators of `prn`.
 #[pyfunction]
 fn block_quiet_shifts(prn: u8) -> PyResult<(usize, usize)> {
@@ -134,6 +169,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(block_correlate_periods, m)?)?;
     m.add_function(wrap_pyfunction!(block_search, m)?)?;
     m.add_function(wrap_pyfunction!(block_find_peak, m)?)?;
+    m.add_function(wrap_pyfunction!(block_find_peaks, m)?)?;
     m.add_function(wrap_pyfunction!(block_quiet_shifts, m)?)?;
     Ok(())
 }

@@ -306,12 +306,6 @@ def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig
     return pd.DataFrame({"time_s": centres[keep], "first_period": first[keep], "periods": stop[keep] - first[keep]})
 
 
-def _vertex(a: float, b: float, c: float) -> float:
-    """Peak value of the parabola through (−1, a), (0, b), (1, c)."""
-    d = a - 2 * b + c
-    return b - (a - c) ** 2 / (8 * d) if d < 0 else b
-
-
 def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
                     config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
                     centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
@@ -334,56 +328,70 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
     grids = _core.block_search(np.ascontiguousarray(rover.values), wipe, mid,
                                spans["first_period"].to_numpy().astype(np.uint64),
                                spans["periods"].to_numpy().astype(np.uint64), dopplers, config.subblock_periods)
-    # Reference code delay: its own coherent code profile at zero Doppler offset.
-    noise_power = np.mean(np.abs(rover.noise) ** 2, axis=1)
-    cumulative = np.concatenate([[0.0], np.cumsum(noise_power)])
-    reference_noise = np.concatenate([[0.0], np.cumsum(np.mean(np.abs(reference.noise) ** 2, axis=1))])
-    reference_power = np.concatenate([[0.0], np.cumsum(magnitude.astype(np.float64) ** 2)])
+    first = spans["first_period"].to_numpy()
+    count = spans["periods"].to_numpy()
+    stop = first + count
+    blocks = np.arange(len(spans))
+    # The grid maxima, refined (Rust `find_peak` on each grid), and the parabola's peak value along each axis.
+    f, c, energy, f_frac, c_frac, on_edge = _core.block_find_peaks(grids)
+    f, c = f.astype(np.int64), c.astype(np.int64)
+    peak = energy.copy()
+    for axis_index, size, step in ((f, grids.shape[1], (1, 0)), (c, grids.shape[2], (0, 1))):
+        inside = (axis_index > 0) & (axis_index < size - 1)
+        b = blocks[inside]
+        fi, ci = f[inside], c[inside]
+        lower = grids[b, fi - step[0], ci - step[1]].astype(np.float64)
+        centre_value = grids[b, fi, ci].astype(np.float64)
+        upper = grids[b, fi + step[0], ci + step[1]].astype(np.float64)
+        peak[inside] = np.maximum(peak[inside], parabola_peak(lower, centre_value, upper))
+    # Noise floors: the rover's and the reference's noise correlators over a window centred on each block
+    # (clipped at the data's ends, so that the periods within noise_window_s/2 of a block suffice).
+    prefix = lambda x: np.concatenate([np.zeros((1,) + x.shape[1:], x.dtype), np.cumsum(x, axis=0)])
     window = max(1, int(round(config.noise_window_s * 1e3)))
+    middle = first + count // 2
+    lo = np.maximum(0, middle - window // 2)
+    hi = np.minimum(len(mid), middle + window // 2)
+    rover_noise = prefix(np.mean(np.abs(rover.noise.astype(np.complex128)) ** 2, axis=1))
+    reference_noise = prefix(np.mean(np.abs(reference.noise.astype(np.complex128)) ** 2, axis=1))
+    sigma2 = (rover_noise[hi] - rover_noise[lo]) / (hi - lo)
+    ref_sigma2 = (reference_noise[hi] - reference_noise[lo]) / (hi - lo)
+    period_s = (prefix(rover.samples.astype(np.float64))[stop] - prefix(rover.samples.astype(np.float64))[first]) / count / fs_hz
+    statistic = peak / (count * sigma2)
     threshold = config.threshold()
-    rows = []
-    for b, span in enumerate(spans.itertuples(index=False)):
-        first, count = int(span.first_period), int(span.periods)
-        grid = grids[b]
-        f, c, energy, f_frac, c_frac, on_edge = _core.block_find_peak(grid)
-        peak = energy
-        if 0 < f < grid.shape[0] - 1:
-            peak = max(peak, _vertex(grid[f - 1, c], grid[f, c], grid[f + 1, c]))
-        if 0 < c < grid.shape[1] - 1:
-            peak = max(peak, _vertex(grid[f, c - 1], grid[f, c], grid[f, c + 1]))
-        # The noise window is centred on the block and clipped at the data's ends (so that the periods
-        # within noise_window_s/2 of a block suffice to estimate it).
-        lo = max(0, first + count // 2 - window // 2)
-        hi = min(len(noise_power), first + count // 2 + window // 2)
-        sigma2 = (cumulative[hi] - cumulative[lo]) / (hi - lo)
-        statistic = peak / (count * sigma2)
-        period_s = float(np.mean(rover.samples[first:first + count])) / fs_hz
-        amplitude2 = (peak - count * sigma2) / count**2
-        cn0 = 10 * math.log10(amplitude2 / (sigma2 * period_s)) if amplitude2 > 0 else np.nan
-        # The reference's delay relative to its NCO, from its coherent code profile.
-        profile = np.abs((reference.values[first:first + count] * wipe[first:first + count, None]).sum(axis=0)) ** 2
-        r = int(np.argmax(profile))
-        r_frac = _core.block_find_peak(profile[None, :].astype(np.float32))[4]
-        ref_delay = offsets[r] + r_frac * config.code_step_chips
-        rover_delay = offsets[c] + c_frac * config.code_step_chips
-        segments = seg[first:first + count]
-        # The reference's C/N0 over the block from the same bank: mean prompt power minus its noise floor.
-        ref_sigma2 = (reference_noise[hi] - reference_noise[lo]) / (hi - lo)
-        ref_signal = (reference_power[first + count] - reference_power[first]) / count - ref_sigma2
-        ref_cn0 = 10 * math.log10(ref_signal / (ref_sigma2 * period_s)) if ref_signal > 0 else np.nan
-        ref_doppler = reference_block_doppler(replica, segments, mid[first:first + count])
-        rows.append((span.time_s, count, rover_delay, ref_delay, dopplers[f] + f_frac * config.doppler_step_hz, ref_doppler,
-                     cn0, ref_cn0, statistic, threshold, statistic > threshold,
-                     bool(on_edge)))
-    table = pd.DataFrame(rows, columns=["receiver_time_s", "periods", "rover_code_offset_chips", "reference_code_offset_chips",
-                                        "differential_doppler_hz", "reference_doppler_hz", "cn0_dbhz", "reference_cn0_dbhz",
-                                        "detection_statistic", "threshold", "detected", "peak_on_edge"])
-    table.insert(0, "prn", replica.prn)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        amplitude2 = (peak - count * sigma2) / count.astype(np.float64) ** 2
+        cn0 = np.where(amplitude2 > 0, 10 * np.log10(amplitude2 / (sigma2 * period_s)), np.nan)
+        # The reference's C/N0 from the same bank: mean prompt power minus its noise floor.
+        ref_power = prefix(magnitude.astype(np.float64) ** 2)
+        ref_signal = (ref_power[stop] - ref_power[first]) / count - ref_sigma2
+        ref_cn0 = np.where(ref_signal > 0, 10 * np.log10(ref_signal / (ref_sigma2 * period_s)), np.nan)
+    # The reference's delay relative to its NCO: the maximum of its coherent code profile.
+    wiped_reference = prefix(reference.values.astype(np.complex128) * wipe[:, None])
+    profiles = (np.abs(wiped_reference[stop] - wiped_reference[first]) ** 2).astype(np.float32)
+    _, r, _, _, r_frac, _ = _core.block_find_peaks(profiles[:, None, :])
+    offsets = rover.offsets_chips
+    table = pd.DataFrame({
+        "prn": replica.prn, "receiver_time_s": spans["time_s"].to_numpy(), "periods": count,
+        "rover_code_offset_chips": offsets[c] + c_frac * config.code_step_chips,
+        "reference_code_offset_chips": offsets[r.astype(np.int64)] + r_frac * config.code_step_chips,
+        "differential_doppler_hz": dopplers[f] + f_frac * config.doppler_step_hz,
+        "reference_doppler_hz": reference_block_doppler(replica, seg, mid, first, stop),
+        "cn0_dbhz": cn0, "reference_cn0_dbhz": ref_cn0, "detection_statistic": statistic, "threshold": threshold,
+        "detected": statistic > threshold, "peak_on_edge": on_edge,
+    })
     table["differential_code_chips"] = table.rover_code_offset_chips - table.reference_code_offset_chips
     table["differential_code_m"] = table.differential_code_chips * CHIP_M
     table["doppler_hz"] = table.differential_doppler_hz + table.reference_doppler_hz  # Equation 4-12
     table["cross_correlation_prn"] = 0
     return table[BLOCK_COLUMNS]
+
+
+def parabola_peak(a, b, c):
+    """Peak value of the parabola through (−1, a), (0, b), (1, c) (b where it does not open downwards)."""
+    a, b, c = np.asarray(a, float), np.asarray(b, float), np.asarray(c, float)
+    d = a - 2 * b + c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(d < 0, b - (a - c) ** 2 / (8 * np.where(d < 0, d, -1.0)), b)
 
 
 GOLD_CROSS_CORRELATION_DB = 23.9
@@ -432,16 +440,24 @@ rover offset); cross_correlation_prn is 0 or the satellite whose C/A cross-corre
 (`flag_cross_correlation`)."""
 
 
-def reference_block_doppler(replica: Replica, segments: np.ndarray, mid_times_s: np.ndarray) -> float:
-    """The reference's Doppler over a block: the mean NCO frequency, plus the slope of the reference PLL's
-    phase error where every segment of the block is in the PLL state (the NCO lags the true phase by that
-    error)."""
+def reference_block_doppler(replica: Replica, segments: np.ndarray, mid_times_s: np.ndarray, first: np.ndarray,
+                            stop: np.ndarray) -> np.ndarray:
+    """The reference's Doppler over each block (periods first..stop): the mean NCO frequency, plus, where
+    every period of the block is in the PLL state and the block spans at least three loop updates, the
+    least-squares slope of the PLL's phase error over the block's periods (the NCO lags the true phase by
+    that error)."""
+    prefix = lambda x: np.concatenate([[0.0], np.cumsum(x)])
     freq = replica.carrier_freq_hz[segments] - replica.if_hz
-    doppler = float(np.mean(freq))
+    count = (stop - first).astype(np.float64)
+    doppler = (prefix(freq)[stop] - prefix(freq)[first]) / count
     errors = replica.phase_error_cycles[segments]
-    if np.all(np.isfinite(errors)):
-        unique, index = np.unique(segments, return_index=True)
-        if unique.size >= 3:
-            t = np.array([mid_times_s[segments == s].mean() for s in unique])
-            doppler += float(np.polyfit(t - t.mean(), errors[index], 1)[0])
-    return doppler
+    finite = np.isfinite(errors)
+    e = np.where(finite, errors, 0.0)
+    t = mid_times_s - mid_times_s[0]
+    sums = [prefix(x) for x in (t, t * t, e, t * e)]
+    st, stt, se, ste = (x[stop] - x[first] for x in sums)
+    bad = prefix((~finite).astype(np.float64))
+    usable = (bad[stop] - bad[first] == 0) & (segments[stop - 1] - segments[first] >= 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (count * ste - st * se) / (count * stt - st * st)
+    return doppler + np.where(usable & np.isfinite(slope), slope, 0.0)

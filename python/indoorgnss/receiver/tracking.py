@@ -5,7 +5,8 @@ early/prompt/late correlators, with a table-driven state machine (pull-in → FL
 lost), bit synchronization (1-ms integrations until then, up to 20 ms after), phase and frequency lock
 indicators and a C/N0 estimate (docs/tracking.md). `track` feeds blocks of samples to one channel per
 detected satellite and returns one DataFrame per PRN, one row per integration; a channel that loses
-lock is reacquired by an assisted search around its predicted Doppler and code delay.
+lock is reacquired by an assisted search around the Doppler and code delay predicted from its last
+locked (PLL) state, in a window that widens with the time since then.
 
 Code phase convention (as in acquisition): the code delay is the number of chips after the first sample
 at which a C/A code epoch begins.
@@ -24,6 +25,12 @@ STATE_NAMES = {0: "pull-in", 1: "fll", 2: "fll+pll", 3: "pll", 4: "lost"}
 """The `state` column's codes."""
 STATE_PLL = 3
 STATE_LOST = 4
+
+CA_CHIP_RATE_CPS = 1.023e6
+CA_CODE_LENGTH = 1023
+L1_FREQUENCY_HZ = 1575.42e6
+CHIPS_PER_DOPPLER_CYCLE = CA_CHIP_RATE_CPS / L1_FREQUENCY_HZ
+"""Code drift, chips, per cycle of carrier Doppler (carrier-aided code: 1/1540)."""
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,25 @@ def _reader(source_or_samples, start_sample: int, fs_hz: float):
     return (lambda first, count: np.ascontiguousarray(samples[first:first + count], dtype=np.complex64)), samples.size
 
 
+def _reacquisition_window(prn: int, anchor, sample: int, fs_hz: float, doppler_halfwidth_hz: float,
+                          code_halfwidth_chips: float, doppler_growth_hz_per_s: float,
+                          max_doppler_halfwidth_hz: float):
+    """The assisted-search window at stream sample `sample` of a channel last locked at `anchor` =
+    (sample, code phase in chips, code rate in chips/s, Doppler in Hz): the code NCO extrapolated at the
+    locked rate, widened with the outage (see `track`)."""
+    from indoorgnss.receiver.acquisition import AssistWindow
+
+    at, phase, rate, doppler = anchor
+    outage_s = max(0.0, (sample - at) / fs_hz)
+    delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH))
+    doppler_hw = min(max(doppler_halfwidth_hz, max_doppler_halfwidth_hz),
+                     doppler_halfwidth_hz + doppler_growth_hz_per_s * outage_s)
+    code_hw = code_halfwidth_chips + doppler_hw * outage_s * CHIPS_PER_DOPPLER_CYCLE
+    if code_hw >= CA_CODE_LENGTH / 2:
+        return AssistWindow(prn, doppler, doppler_hw, None, 0.0)
+    return AssistWindow(prn, doppler, doppler_hw, delay, code_hw)
+
+
 def track(
     source_or_samples,
     fs_hz: float | None,
@@ -140,6 +166,8 @@ def track(
     reacquire_interval_s: float = 0.5,
     reacquire_doppler_halfwidth_hz: float = 500.0,
     reacquire_code_halfwidth_chips: float = 5.0,
+    reacquire_doppler_growth_hz_per_s: float = 2.0,
+    reacquire_max_doppler_halfwidth_hz: float = 2000.0,
     progress=None,
 ) -> dict:
     """Track every detected satellite of `acquisition_results` (AcquisitionResult objects, or dicts
@@ -150,8 +178,15 @@ def track(
     (epoch_sample, code_phase_chips, code_rate_cps, carrier_cycles, doppler_hz, prompt_i, prompt_q,
     early_power, late_power, pli, fli, pli_compensated, fli_compensated, cn0_dbhz, state, bit_sync,
     integration_ms, ms_index and the discriminator outputs), plus prn, time_s (receiver time of the
-    code epoch, s) and state_name. A channel in the lost state is reacquired (assisted search around
-    its prediction, at most every `reacquire_interval_s`) when `reacquire` is set. `progress(done_s,
+    code epoch, s) and state_name. A channel in the lost state is reacquired when `reacquire` is set:
+    an assisted search around the Doppler and code delay extrapolated from its last record in the PLL
+    state (the acquisition before the first lock), not from the NCOs at the loss, whose Doppler the
+    fade has often pulled away. After an outage of T s the window is ±(reacquire_doppler_halfwidth_hz
+    + reacquire_doppler_growth_hz_per_s·T), at most ±reacquire_max_doppler_halfwidth_hz, in Doppler
+    and ±(reacquire_code_halfwidth_chips + that half-width·T/1540) in code delay (the code drift of
+    that Doppler error), every delay once this reaches half a code period. Searches start at most every
+    `reacquire_interval_s`, stretched in proportion to the Doppler window, so that a channel's search
+    cost per second stays that of the base window however many channels are lost. `progress(done_s,
     total_s)` is called after every block.
     """
     from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
@@ -169,12 +204,16 @@ def track(
         raise ConfigurationError(f"nothing to track: samples {start_sample} to {stop}")
 
     channels = {}
+    anchors = {}  # prn: (sample, code phase, chips, code rate, cps, Doppler, Hz) of the last locked epoch
     for r in acquisition_results:
         get = (lambda k, d=None: r.get(k, d)) if isinstance(r, dict) else (lambda k, d=None: getattr(r, k, d))
         if not get("detected", True):
             continue
         prn = int(get("prn"))
         channels[prn] = new_channel(prn, fs_hz, if_hz, get("doppler_hz"), get("code_phase_chips"), config)
+        doppler = float(get("doppler_hz"))
+        anchors[prn] = (start_sample, -float(get("code_phase_chips")),
+                        CA_CHIP_RATE_CPS * (1.0 + doppler / L1_FREQUENCY_HZ), doppler)
     outputs = {prn: [] for prn in channels}
     last_attempt = {prn: -np.inf for prn in channels}
     search = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=reacquire_doppler_halfwidth_hz)
@@ -184,16 +223,25 @@ def track(
         for prn, channel in channels.items():
             if (reacquire and channel.state == STATE_LOST and block.size >= search.duration_s * fs_hz
                     and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s):
-                last_attempt[prn] = first
-                code, doppler = channel.predict(first)
-                window = AssistWindow(prn, doppler, reacquire_doppler_halfwidth_hz, code, reacquire_code_halfwidth_chips)
-                result = acquire(block, fs_hz, if_hz, settings=search, windows=[window], threads=1)[0]
-                if result.detected:
-                    channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
+                window = _reacquisition_window(
+                    prn, anchors[prn], first, fs_hz, reacquire_doppler_halfwidth_hz, reacquire_code_halfwidth_chips,
+                    reacquire_doppler_growth_hz_per_s, reacquire_max_doppler_halfwidth_hz)
+                interval = reacquire_interval_s * window.doppler_halfwidth_hz / reacquire_doppler_halfwidth_hz
+                if (first - last_attempt[prn]) / fs_hz >= interval:
+                    last_attempt[prn] = first
+                    result = acquire(block, fs_hz, if_hz, settings=search, windows=[window], threads=1)[0]
+                    if result.detected:
+                        channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
             try:
-                outputs[prn].append(channel.process(block, first))
+                out = channel.process(block, first)
             except ValueError as error:
                 raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
+            outputs[prn].append(out)
+            locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)
+            if locked.size:
+                i = locked[-1]
+                anchors[prn] = (int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]),
+                                float(out["code_rate_cps"][i]), float(out["doppler_hz"][i]))
         if progress is not None:
             progress((first + block.size - start_sample) / fs_hz, (stop - start_sample) / fs_hz)
     return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}
