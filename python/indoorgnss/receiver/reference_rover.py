@@ -128,11 +128,11 @@ def _correlate_window(sat: _Satellite, buffers, first_sample: int, last_segment:
     sat.next_segment = j
 
 
-def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> pd.DataFrame:
+def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> pd.DataFrame | None:
     """Estimate the blocks whose span and noise window the kept periods cover (all that remain when
     `final`), then drop the periods no later block needs."""
     if not sat.rover or sum(len(t.samples) for t in sat.rover) == 0:
-        return pd.DataFrame(columns=BLOCK_COLUMNS)
+        return None
     reference, rover = concatenate_tables(sat.reference), concatenate_tables(sat.rover)
     mid = (rover.epoch_sample + 0.5 * rover.samples) / fs
     half = config.coherent_s / 2
@@ -141,7 +141,7 @@ def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bo
     reach = max(half, config.noise_window_s / 2) + 2e-3
     high = np.inf if final else mid[-1] - reach
     if not final and high - max(sat.done_until_s, mid[0]) < EMIT_EVERY_S:
-        return pd.DataFrame(columns=BLOCK_COLUMNS)  # wait for more periods (fewer, larger estimate calls)
+        return None  # wait for more periods (fewer, larger estimate calls)
     blocks = estimate_blocks(rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high))
     if not final:
         sat.done_until_s = high
@@ -184,7 +184,7 @@ def process_rover(reference_source, rover_source, replicas: dict[int, Replica], 
         if progress is not None:
             progress(min(window_end, finish) - begin, finish - begin)
     tables += [_emit_blocks(sat, fs, config, from_start, final=True) for sat in satellites]
-    tables = [t for t in tables if not t.empty]
+    tables = [t for t in tables if t is not None and not t.empty]
     if not tables:
         return pd.DataFrame(columns=BLOCK_COLUMNS)
     blocks = pd.concat(tables, ignore_index=True).sort_values(["prn", "receiver_time_s"], kind="stable").reset_index(drop=True)
