@@ -167,6 +167,51 @@ def test_track_front_with_acquisition_and_reacquisition_after_a_gap():
     assert abs(end["cn0_dbhz"].mean() - 45.0) < 1.5
 
 
+class _GapSource:
+    """An IfSource-like test signal made on demand (a long recording would not fit in memory): PRN 7 at
+    45 dB-Hz with Doppler `before` until `gap[0]` s, noise alone until `gap[1]` s, then the satellite at
+    Doppler `after`, its code having drifted at that Doppler through the gap (as after a step of the
+    receiver clock's frequency while the signal was blocked)."""
+
+    def __init__(self, before, after, delay, gap, duration_s):
+        self.fs_hz, self.if_hz = FS, IF
+        self.sample_count = int(duration_s * FS)
+        self.edges = [int(gap[0] * FS), int(gap[1] * FS)]
+        # The same code phase at gap[0] with either Doppler: code_chips(t) = −delay + 1.023e6·(1 + f/L1)·t.
+        self.satellites = [[TestSatellite(PRN, before, delay, 45.0, 0.4)], [],
+                           [TestSatellite(PRN, after, delay + (after - before) / L1 * 1.023e6 * gap[0], 45.0, 1.1)]]
+        self.truth = lambda s: np.where(s < self.edges[0], -delay + 1.023e6 * (1 + before / L1) * s / FS,
+                                        -self.satellites[2][0].code_phase_chips + 1.023e6 * (1 + after / L1) * s / FS)
+
+    def read_samples(self, first, count):
+        count = min(count, self.sample_count - first)
+        bounds = [first, *[min(max(e, first), first + count) for e in self.edges], first + count]
+        pieces = [synthesize_test_signal(sats, TestSignalConfig(fs_hz=FS, if_hz=IF, seed=5), (b - a) / FS, first_sample=a)
+                  for sats, a, b in zip(self.satellites, bounds, bounds[1:]) if b > a]
+        return np.concatenate(pieces).astype(np.complex64)
+
+
+def test_reacquisition_after_a_long_gap_widens_the_search_with_the_outage():
+    # 25 s of noise during which the Doppler moved by 400 Hz: when the signal returns its code delay is
+    # 400·25/1540 = 6.5 chips from the locked-rate extrapolation, outside the base ±5-chip window. The
+    # window grows with the outage (±(500 + 2·25) Hz, ±(5 + 550·25/1540) = ±13.9 chips), so the search
+    # finds the signal and the channel locks again (a search held at ±5 chips around the prediction from
+    # the NCOs at the loss never did).
+    source = _GapSource(-1500.0, -1100.0, 250.5, (3.0, 28.0), 33.0)
+    results = acquire(source.read_samples(0, int(0.01 * FS)), FS, IF, prns=[PRN], settings=AcquisitionSettings(doppler_halfwidth_hz=5000))
+    assert results[0].detected
+    frame = track(source, None, None, results)[PRN]
+    t = frame["time_s"].to_numpy()
+    states = frame["state"].to_numpy()
+    assert (states[(t > 2.5) & (t < 3.0)] == STATE_PLL).all()
+    assert (states[(t > 4.0) & (t < 28.0)] == STATE_LOST).all()
+    end = frame[t > 31.5]
+    assert (end["state"] == STATE_PLL).all(), end["state"].unique()
+    true = np.mod(source.truth(end["epoch_sample"].to_numpy(float)) + 511.5, 1023) - 511.5
+    assert np.abs(np.mod(end["code_phase_chips"].to_numpy() - true + 511.5, 1023) - 511.5).mean() < 0.05
+    assert abs(end["doppler_hz"].mean() - -1100.0) < 2.0
+
+
 def test_block_sizes_do_not_change_the_output():
     sat = TestSatellite(PRN, 500.0, 33.3, 45.0)
     samples = synthesize_test_signal([sat], TestSignalConfig(fs_hz=FS, if_hz=IF, seed=9), 0.6)

@@ -14,6 +14,7 @@ at which a C/A code epoch begins.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import asdict, dataclass
 from typing import Iterable, Sequence
 
@@ -137,11 +138,12 @@ def _reacquisition_window(prn: int, anchor, sample: int, fs_hz: float, doppler_h
                           code_halfwidth_chips: float, doppler_growth_hz_per_s: float,
                           max_doppler_halfwidth_hz: float):
     """The assisted-search window at stream sample `sample` of a channel last locked at `anchor` =
-    (sample, code phase in chips, code rate in chips/s, Doppler in Hz): the code NCO extrapolated at the
-    locked rate, widened with the outage (see `track`)."""
+    (sample, code phase in chips, Doppler in Hz): the code extrapolated at the carrier-aided rate of
+    that Doppler, the window widened with the outage (see `track`)."""
     from indoorgnss.receiver.acquisition import AssistWindow
 
-    at, phase, rate, doppler = anchor
+    at, phase, doppler = anchor
+    rate = CA_CHIP_RATE_CPS * (1.0 + doppler / L1_FREQUENCY_HZ)
     outage_s = max(0.0, (sample - at) / fs_hz)
     delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH))
     doppler_hw = min(max(doppler_halfwidth_hz, max_doppler_halfwidth_hz),
@@ -168,6 +170,7 @@ def track(
     reacquire_code_halfwidth_chips: float = 5.0,
     reacquire_doppler_growth_hz_per_s: float = 2.0,
     reacquire_max_doppler_halfwidth_hz: float = 2000.0,
+    reacquire_lock_lag_s: float = 1.0,
     progress=None,
 ) -> dict:
     """Track every detected satellite of `acquisition_results` (AcquisitionResult objects, or dicts
@@ -179,9 +182,11 @@ def track(
     early_power, late_power, pli, fli, pli_compensated, fli_compensated, cn0_dbhz, state, bit_sync,
     integration_ms, ms_index and the discriminator outputs), plus prn, time_s (receiver time of the
     code epoch, s) and state_name. A channel in the lost state is reacquired when `reacquire` is set:
-    an assisted search around the Doppler and code delay extrapolated from its last record in the PLL
-    state (the acquisition before the first lock), not from the NCOs at the loss, whose Doppler the
-    fade has often pulled away. After an outage of T s the window is ±(reacquire_doppler_halfwidth_hz
+    an assisted search around the Doppler and code delay extrapolated (carrier-aided code rate of that
+    Doppler) from a record in the PLL state `reacquire_lock_lag_s` before the last one (the
+    acquisition before the first lock), not from the NCOs at the loss: the loops run on noise for a
+    few hundred ms of fade before the loss is declared, which pulls their Doppler and, through the
+    DLL correction, their code rate away. After an outage of T s the window is ±(reacquire_doppler_halfwidth_hz
     + reacquire_doppler_growth_hz_per_s·T), at most ±reacquire_max_doppler_halfwidth_hz, in Doppler
     and ±(reacquire_code_halfwidth_chips + that half-width·T/1540) in code delay (the code drift of
     that Doppler error), every delay once this reaches half a code period. Searches start at most every
@@ -204,16 +209,18 @@ def track(
         raise ConfigurationError(f"nothing to track: samples {start_sample} to {stop}")
 
     channels = {}
-    anchors = {}  # prn: (sample, code phase, chips, code rate, cps, Doppler, Hz) of the last locked epoch
+    # prn: (sample, code phase in chips, Doppler in Hz) of locked (PLL) epochs, one per block, the oldest
+    # `reacquire_lock_lag_s` before the newest: the anchor of the prediction.
+    anchors = {}
+    lag_blocks = max(1, int(np.ceil(reacquire_lock_lag_s / block_s)))
     for r in acquisition_results:
         get = (lambda k, d=None: r.get(k, d)) if isinstance(r, dict) else (lambda k, d=None: getattr(r, k, d))
         if not get("detected", True):
             continue
         prn = int(get("prn"))
         channels[prn] = new_channel(prn, fs_hz, if_hz, get("doppler_hz"), get("code_phase_chips"), config)
-        doppler = float(get("doppler_hz"))
-        anchors[prn] = (start_sample, -float(get("code_phase_chips")),
-                        CA_CHIP_RATE_CPS * (1.0 + doppler / L1_FREQUENCY_HZ), doppler)
+        anchors[prn] = deque([(start_sample, -float(get("code_phase_chips")), float(get("doppler_hz")))],
+                             maxlen=lag_blocks + 1)
     outputs = {prn: [] for prn in channels}
     last_attempt = {prn: -np.inf for prn in channels}
     search = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=reacquire_doppler_halfwidth_hz)
@@ -224,7 +231,7 @@ def track(
             if (reacquire and channel.state == STATE_LOST and block.size >= search.duration_s * fs_hz
                     and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s):
                 window = _reacquisition_window(
-                    prn, anchors[prn], first, fs_hz, reacquire_doppler_halfwidth_hz, reacquire_code_halfwidth_chips,
+                    prn, anchors[prn][0], first, fs_hz, reacquire_doppler_halfwidth_hz, reacquire_code_halfwidth_chips,
                     reacquire_doppler_growth_hz_per_s, reacquire_max_doppler_halfwidth_hz)
                 interval = reacquire_interval_s * window.doppler_halfwidth_hz / reacquire_doppler_halfwidth_hz
                 if (first - last_attempt[prn]) / fs_hz >= interval:
@@ -240,8 +247,8 @@ def track(
             locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)
             if locked.size:
                 i = locked[-1]
-                anchors[prn] = (int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]),
-                                float(out["code_rate_cps"][i]), float(out["doppler_hz"][i]))
+                anchors[prn].append((int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]),
+                                     float(out["doppler_hz"][i])))
         if progress is not None:
             progress((first + block.size - start_sample) / fs_hz, (stop - start_sample) / fs_hz)
     return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}
