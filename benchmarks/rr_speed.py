@@ -49,7 +49,6 @@ from indoorgnss import _core  # noqa: E402
 from indoorgnss.io.ifdata import open_if  # noqa: E402
 from indoorgnss.io.rinex_nav import read_rinex_nav  # noqa: E402
 from indoorgnss.receiver import block_processing  # noqa: E402
-from indoorgnss.receiver import reference_rover  # noqa: E402
 from indoorgnss.receiver.block_processing import BlockConfig, replica_from_tracking  # noqa: E402
 from indoorgnss.receiver.pipeline import run_receiver  # noqa: E402
 from indoorgnss.receiver.reference_rover import process_rover, run_reference_rover  # noqa: E402
@@ -121,12 +120,12 @@ def measure(reference, rover, replicas, config):
     call, reading and converting the samples, the Rust bank `block_correlate_periods` and the Rust
     `block_search` (the rest is Python per window and per block)."""
     proxy, reading, total = _Timed(), Span(), Span()
-    reference_rover._core = block_processing._core = proxy
+    block_processing._core = proxy
     try:
         with total:
             blocks = process_rover(_TimedSource(reference, reading), _TimedSource(rover, reading), replicas, config)
     finally:
-        reference_rover._core = block_processing._core = _core
+        block_processing._core = _core
     return len(blocks), {"total": total, "read": reading, "bank": proxy.seconds["block_correlate_periods"],
                          "search": proxy.seconds["block_search"]}
 

@@ -97,8 +97,7 @@ fn block_search<'py>(
     subblock_periods: usize,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let codes = values.as_array().shape()[1];
-    let values = values.as_array().as_standard_layout().into_owned();
-    let (values, _) = values.into_raw_vec_and_offset();
+    let values = contiguous(&values);
     let (first, count) = (block_first_period.as_array(), block_periods.as_array());
     if first.len() != count.len() {
         return Err(PyValueError::new_err("block_first_period and block_periods differ in length"));
@@ -117,8 +116,7 @@ fn block_search<'py>(
 #[pyfunction]
 fn block_find_peak(grid: PyReadonlyArray2<'_, f32>) -> PyResult<(usize, usize, f64, f64, f64, bool)> {
     let shape = grid.as_array().shape().to_vec();
-    let data = grid.as_array().as_standard_layout().into_owned();
-    let (data, _) = data.into_raw_vec_and_offset();
+    let data = contiguous(&grid);
     let peak = find_peak(&data, shape[0], shape[1]).map_err(PyValueError::new_err)?;
     Ok((peak.doppler_index, peak.code_index, peak.energy, peak.doppler_fraction, peak.code_fraction, peak.on_edge))
 }
@@ -139,8 +137,7 @@ fn block_find_peaks<'py>(
     Bound<'py, numpy::PyArray1<bool>>,
 )> {
     let shape = grids.as_array().shape().to_vec();
-    let data = grids.as_array().as_standard_layout().into_owned();
-    let (data, _) = data.into_raw_vec_and_offset();
+    let data = contiguous(&grids);
     let cells = shape[1] * shape[2];
     let peaks = data
         .chunks_exact(cells.max(1))

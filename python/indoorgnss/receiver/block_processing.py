@@ -235,6 +235,21 @@ class PeriodTable:
     """Index of the replica segment of each period."""
 
 
+def correlate_segments(buffers, first_sample: int, replica: Replica, first_segment: int, stop_segment: int,
+                       fs_hz: float, config: BlockConfig) -> list[PeriodTable]:
+    """Correlate streams on one clock (`buffers`: complex64 samples from stream index `first_sample`) with
+    segments first_segment..stop_segment of `replica`; one PeriodTable per stream."""
+    i, j = first_segment, stop_segment
+    end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
+    outs = _core.block_correlate_periods(
+        list(buffers), first_sample, fs_hz, replica.prn, replica.start_sample[i:j], replica.code_phase_chips[i:j],
+        replica.code_rate_cps[i:j], replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end,
+        config.code_span_chips, config.code_step_chips)
+    starts = replica.start_sample[i:j].astype(np.int64)
+    segment = i + np.searchsorted(starts, np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
+    return [table_from_core(out, segment) for out in outs]
+
+
 def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig, progress=None) -> list[PeriodTable]:
     """Correlate streams on one clock (each `read(first, count)` → complex64 samples) with `replica`, chunk
     by chunk along segment boundaries; one PeriodTable per stream. `progress(last_sample)` after each chunk."""
@@ -248,16 +263,17 @@ def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig
         while j < len(starts) and ends[j] - starts[i] <= chunk:
             j += 1
         first, last = int(starts[i]), int(ends[j - 1])
-        outs = _core.block_correlate_periods(
-            [read(first, last - first) for read in reads], first, fs_hz, replica.prn, replica.start_sample[i:j],
-            replica.code_phase_chips[i:j], replica.code_rate_cps[i:j], replica.carrier_cycles[i:j],
-            replica.carrier_freq_hz[i:j], last, config.code_span_chips, config.code_step_chips)
-        segment = i + np.searchsorted(starts[i:j], np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
-        parts.append((outs, segment))
+        parts.append(correlate_segments([read(first, last - first) for read in reads], first, replica, i, j, fs_hz, config))
         if progress is not None:
             progress(last)
         i = j
-    return [concatenate_tables([table_from_core(outs[s], segment) for outs, segment in parts]) for s in range(len(reads))]
+    return [concatenate_tables([tables[s] for tables in parts]) for s in range(len(reads))]
+
+
+def _prefix_sums(x) -> np.ndarray:
+    """Cumulative sums along the first axis with a leading zero row: sums over a..b are p[b] − p[a]."""
+    x = np.asarray(x)
+    return np.concatenate([np.zeros((1,) + x.shape[1:], x.dtype), np.cumsum(x, axis=0)])
 
 
 def concatenate_tables(parts: list[PeriodTable]) -> PeriodTable:
@@ -346,7 +362,7 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
         peak[inside] = np.maximum(peak[inside], parabola_peak(lower, centre_value, upper))
     # Noise floors: the rover's and the reference's noise correlators over a window centred on each block
     # (clipped at the data's ends, so that the periods within noise_window_s/2 of a block suffice).
-    prefix = lambda x: np.concatenate([np.zeros((1,) + x.shape[1:], x.dtype), np.cumsum(x, axis=0)])
+    prefix = _prefix_sums
     window = max(1, int(round(config.noise_window_s * 1e3)))
     middle = first + count // 2
     lo = np.maximum(0, middle - window // 2)
@@ -355,7 +371,8 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
     reference_noise = prefix(np.mean(np.abs(reference.noise.astype(np.complex128)) ** 2, axis=1))
     sigma2 = (rover_noise[hi] - rover_noise[lo]) / (hi - lo)
     ref_sigma2 = (reference_noise[hi] - reference_noise[lo]) / (hi - lo)
-    period_s = (prefix(rover.samples.astype(np.float64))[stop] - prefix(rover.samples.astype(np.float64))[first]) / count / fs_hz
+    samples = prefix(rover.samples.astype(np.float64))
+    period_s = (samples[stop] - samples[first]) / count / fs_hz
     statistic = peak / (count * sigma2)
     threshold = config.threshold()
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -446,10 +463,11 @@ def reference_block_doppler(replica: Replica, segments: np.ndarray, mid_times_s:
     every period of the block is in the PLL state and the block spans at least three loop updates, the
     least-squares slope of the PLL's phase error over the block's periods (the NCO lags the true phase by
     that error)."""
-    prefix = lambda x: np.concatenate([[0.0], np.cumsum(x)])
+    prefix = _prefix_sums
     freq = replica.carrier_freq_hz[segments] - replica.if_hz
     count = (stop - first).astype(np.float64)
-    doppler = (prefix(freq)[stop] - prefix(freq)[first]) / count
+    freq_sums = prefix(freq)
+    doppler = (freq_sums[stop] - freq_sums[first]) / count
     errors = replica.phase_error_cycles[segments]
     finite = np.isfinite(errors)
     e = np.where(finite, errors, 0.0)

@@ -12,10 +12,9 @@ import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
-from indoorgnss import _core
 from indoorgnss.receiver.block_processing import (BLOCK_COLUMNS, CHIP_M, BlockConfig, PeriodTable, Replica,
-                                                  concatenate_tables, estimate_blocks, flag_cross_correlation,
-                                                  replica_from_tracking, replica_open_loop, table_from_core)
+                                                  concatenate_tables, correlate_segments, estimate_blocks,
+                                                  flag_cross_correlation, replica_from_tracking, replica_open_loop)
 from indoorgnss.receiver.pipeline import ReceiverRun, run_receiver
 
 OPEN_LOOP_BELOW_S = 1.0
@@ -114,17 +113,13 @@ def _correlate_window(sat: _Satellite, buffers, first_sample: int, last_segment:
     """Correlate the satellite's segments next_segment..last_segment with both streams' samples (`buffers`,
     starting at `first_sample`) and keep the periods."""
     i, j = sat.next_segment, last_segment
-    args = lambda r: (first_sample, fs, r.prn, r.start_sample[i:j], r.code_phase_chips[i:j], r.code_rate_cps[i:j],
-                      r.carrier_cycles[i:j], r.carrier_freq_hz[i:j], int(sat.ends[j - 1]), config.code_span_chips,
-                      config.code_step_chips)
     if sat.rover_replica is sat.replica:
-        outs = _core.block_correlate_periods(list(buffers), *args(sat.replica))
+        reference, rover = correlate_segments(buffers, first_sample, sat.replica, i, j, fs, config)
     else:
-        outs = (_core.block_correlate_periods([buffers[0]], *args(sat.replica))[0],
-                _core.block_correlate_periods([buffers[1]], *args(sat.rover_replica))[0])
-    segment = i + np.searchsorted(sat.starts[i:j], np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
-    sat.reference.append(table_from_core(outs[0], segment))
-    sat.rover.append(table_from_core(outs[1], segment))
+        reference, = correlate_segments(buffers[:1], first_sample, sat.replica, i, j, fs, config)
+        rover, = correlate_segments(buffers[1:], first_sample, sat.rover_replica, i, j, fs, config)
+    sat.reference.append(reference)
+    sat.rover.append(rover)
     sat.next_segment = j
 
 
