@@ -88,7 +88,7 @@ class _Timed:
     """Stands in for `indoorgnss._core` inside block_processing and adds up the wall time of two calls."""
 
     def __init__(self):
-        self.seconds = {"block_correlate_periods": Span(), "block_search": Span()}
+        self.seconds = {"block_correlate_jobs": Span(), "block_search": Span()}
 
     def __getattr__(self, name):
         function = getattr(_core, name)
@@ -114,11 +114,15 @@ class _TimedSource:
         with self._span:
             return self._source.read_samples(first, count)
 
+    def read_iq16(self, first, count):
+        with self._span:
+            return self._source.read_iq16(first, count)
+
 
 def measure(reference, rover, replicas, config):
     """`process_rover` on the replicas, timed: (blocks, {"total", "read", "bank", "search"}: Span) — the whole
-    call, reading and converting the samples, the Rust bank `block_correlate_periods` and the Rust
-    `block_search` (the rest is Python per window and per block)."""
+    call, reading the samples (int16 views of the files, or decoded to complex64), the Rust bank
+    `block_correlate_jobs` and the Rust `block_search` (the rest is Python per window and per block)."""
     proxy, reading, total = _Timed(), Span(), Span()
     block_processing._core = proxy
     try:
@@ -126,7 +130,7 @@ def measure(reference, rover, replicas, config):
             blocks = process_rover(_TimedSource(reference, reading), _TimedSource(rover, reading), replicas, config)
     finally:
         block_processing._core = _core
-    return len(blocks), {"total": total, "read": reading, "bank": proxy.seconds["block_correlate_periods"],
+    return len(blocks), {"total": total, "read": reading, "bank": proxy.seconds["block_correlate_jobs"],
                          "search": proxy.seconds["block_search"]}
 
 
@@ -230,8 +234,8 @@ def main() -> None:
     print("| stage " + head)
     print("|---" + rule)
     for label, key in [("`process_rover`: both streams read once per window for every satellite, bank, search", f"total {d}"),
-                       ("… of which reading and converting the samples (`read_samples`, both streams)", f"read {d}"),
-                       ("… of which the Rust bank `block_correlate_periods` (both streams)", f"bank {d}"),
+                       ("… of which reading the samples (int16 views of the files: the page faults fall in the bank)", f"read {d}"),
+                       ("… of which the Rust bank `block_correlate_jobs` (both streams, every satellite)", f"bank {d}"),
                        ("… of which the Rust `block_search`", f"search {d}")]:
         print(f"| {label} | {cells(key)} |")
     rest_wall = wall[f"total {d}"] - wall[f"read {d}"] - wall[f"bank {d}"] - wall[f"search {d}"]

@@ -91,6 +91,23 @@ def test_conjugate(tmp_path, name):
 
 
 @pytest.mark.parametrize("name", list(MAKERS))
+def test_int16_views_are_the_samples_as_recorded_and_only_for_int16_iq(tmp_path, name):
+    """read_iq16 views int16-iq files without a copy (I, Q columns equal to read_samples); every other
+    format, and a conjugated stream, gives None (the caller decodes)."""
+    raw, expected = MAKERS[name](N)
+    src = open_named(write(tmp_path, "x.bin", raw), name)
+    view = src.read_iq16(5, 1000)
+    if name != "int16-iq":
+        assert view is None
+        return
+    assert view.dtype == np.int16 and view.shape == (1000, 2)
+    np.testing.assert_array_equal(view[:, 0] + 1j * view[:, 1], src.read_samples(5, 1000))
+    assert open_named(write(tmp_path, "y.bin", raw), name, conjugate=True).read_iq16(0, 10) is None
+    with pytest.raises(ConfigurationError):
+        src.read_iq16(N - 3, 4)
+
+
+@pytest.mark.parametrize("name", list(MAKERS))
 def test_start_offsets_and_durations(tmp_path, name):
     raw, expected = MAKERS[name](N)
     src = open_named(write(tmp_path, "x.bin", raw), name)

@@ -13,7 +13,7 @@ import pytest
 from indoorgnss import _core
 from indoorgnss.receiver.acquisition_reference import ca_code
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.receiver.block_processing import (BlockConfig, PeriodTable, block_spans, correlate_stream,
+from indoorgnss.receiver.block_processing import (BlockConfig, PeriodTable, block_spans, correlate_segments, correlate_stream,
                                                   estimate_blocks, grid_false_alarm_threshold, replica_open_loop)
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
@@ -44,23 +44,28 @@ def _signal(satellites, seconds, noise_seed, noise_sigma=1.0):
 
 
 def test_comb_equals_direct_numpy_correlation():
+    """The bank against numpy on its definition: the IF mixing at each sample times the replica's residual
+    carrier (its frequency less the IF) at the centre of the sample's chip (the two-stage wipe-off whose
+    loss against the exact carrier the Rust tests check against theory)."""
     x = _signal([TestSatellite(9, 800.0, 200.3, 45.0)], 0.004, noise_seed=3)
     replica = replica_open_loop(9, 790.0, 200.1, FS, IF, x.size)
-    out, = _core.block_correlate_periods([x], 0, FS, 9, replica.start_sample, replica.code_phase_chips, replica.code_rate_cps,
-                                        replica.carrier_cycles, replica.carrier_freq_hz, replica.end_sample, 0.1, 0.05)
+    config = BlockConfig(code_span_chips=0.1, code_step_chips=0.05)
+    out, = correlate_segments([x], 0, replica, 0, len(replica.start_sample), FS, config)
     code = np.array(ca_code(9), dtype=np.float64)
     step = replica.code_rate_cps[0] / FS
-    for k, epoch in enumerate(out["epoch_sample"]):
-        n = np.arange(math.ceil(epoch), math.ceil(epoch) + out["samples"][k])
-        cycles = replica.carrier_cycles[0] + replica.carrier_freq_hz[0] * (n - int(replica.start_sample[0])) / FS
+    start = int(replica.start_sample[0])
+    for k, epoch in enumerate(out.epoch_sample):
+        n = np.arange(math.ceil(epoch), math.ceil(epoch) + out.samples[k])
+        centre = epoch + (np.floor((n - epoch) * step) + 0.5) / step
+        cycles = (IF * n + (replica.carrier_freq_hz[0] - IF) * (centre - start)) / FS + replica.carrier_cycles[0] - IF * start / FS
         wiped = x[n].astype(np.complex128) * np.exp(-2j * np.pi * cycles)
-        for j, delta in enumerate(out["offsets_chips"]):
+        for j, delta in enumerate(out.offsets_chips):
             chips = np.floor((n - epoch) * step - delta).astype(int) % 1023
             direct = np.sum(wiped * code[chips])
-            assert abs(out["values"][k, j] - direct) < 0.05 + 1e-4 * abs(direct), (k, delta)
+            assert abs(out.values[k, j] - direct) < 0.05 + 1e-4 * abs(direct), (k, delta)
         for j, shift in enumerate(_core.block_quiet_shifts(9)):
             chips = (np.floor((n - epoch) * step).astype(int) + shift) % 1023
-            assert abs(out["noise"][k, j] - np.sum(wiped * code[chips])) < 0.05
+            assert abs(out.noise[k, j] - np.sum(wiped * code[chips])) < 0.05
 
 
 def test_open_loop_segments_start_at_code_epochs():
@@ -148,7 +153,10 @@ class _ArraySource:
 
 def test_streamed_processing_equals_processing_at_once():
     """process_rover reads both streams a window at a time for every satellite and keeps only the periods
-    its next blocks need; the blocks are those of correlating each satellite's whole recording at once."""
+    its next blocks need; the blocks are those of correlating each satellite's whole recording at once.
+    The bank's f32 sums of the mixed-down samples run from the start of each stretch it reads, so the two
+    round differently (1e-6 of the sums): the estimates agree to 1e-4 of their values or 1e-3 in their
+    units (Hz, chips, dB-Hz), below 1% of their standard deviations here; everything else exactly."""
     from indoorgnss.receiver.block_processing import correlate_streams, flag_cross_correlation
     from indoorgnss.receiver.reference_rover import process_rover
 
@@ -165,4 +173,38 @@ def test_streamed_processing_equals_processing_at_once():
         at_once.append(estimate_blocks(rov_table, ref_table, replica, FS, config))
     at_once = flag_cross_correlation(pd.concat(at_once, ignore_index=True), config)
     assert len(streamed) == len(at_once) == 2 * 47  # blocks every 50 ms, 100 ms long, in 2.5 s
-    pd.testing.assert_frame_equal(streamed.reset_index(drop=True), at_once.sort_values(["prn", "receiver_time_s"]).reset_index(drop=True))
+    pd.testing.assert_frame_equal(streamed.reset_index(drop=True), at_once.sort_values(["prn", "receiver_time_s"]).reset_index(drop=True),
+                                  check_exact=False, rtol=1e-4, atol=1e-3)
+
+
+def test_cross_correlation_flag_names_the_strongest_audible_satellite_within_reach():
+    """Per epoch, a block is flagged with the strongest other satellite whose Doppler difference modulo 1 kHz
+    is within the reach (span + max(5/T_c, 60 Hz)) and whose C/N0 less 23.9 dB over T_c reaches 0 dB; checked
+    against a direct loop over the epochs on random blocks (uneven epochs, missing C/N0)."""
+    from indoorgnss.receiver.block_processing import GOLD_CROSS_CORRELATION_DB, flag_cross_correlation
+
+    rng = np.random.default_rng(4)
+    config = BlockConfig()
+    rows = []
+    for epoch in range(40):
+        for prn in rng.choice(np.arange(1, 33), size=rng.integers(1, 10), replace=False):
+            rows.append({"prn": int(prn), "receiver_time_s": 0.1 * epoch, "reference_doppler_hz": rng.uniform(-4000, 4000),
+                         "cn0_dbhz": np.nan if rng.random() < 0.1 else rng.uniform(10, 50)})
+    blocks = pd.DataFrame(rows).sample(frac=1.0, random_state=1).reset_index(drop=True)
+    # Put some lines within reach: copy Dopplers across satellites of an epoch, shifted by whole kHz.
+    for _, group in blocks.groupby("receiver_time_s"):
+        if len(group) > 2:
+            blocks.loc[group.index[1], "reference_doppler_hz"] = blocks.loc[group.index[0], "reference_doppler_hz"] + 1000 + 30
+    flagged = flag_cross_correlation(blocks, config)
+    reach = config.doppler_span_hz + max(5 / config.coherent_s, 60)
+    floor = GOLD_CROSS_CORRELATION_DB - 10 * np.log10(config.coherent_s)
+    expected = []
+    for i, row in blocks.iterrows():
+        best, best_cn0 = 0, -np.inf
+        for j, other in blocks[blocks.receiver_time_s == row.receiver_time_s].iterrows():
+            beat = abs((row.reference_doppler_hz - other.reference_doppler_hz + 500) % 1000 - 500)
+            if j != i and beat <= reach and other.cn0_dbhz >= floor and other.cn0_dbhz > best_cn0:
+                best, best_cn0 = other.prn, other.cn0_dbhz
+        expected.append(best)
+    assert (flagged.cross_correlation_prn.to_numpy() == np.array(expected)).all()
+    assert (flagged.cross_correlation_prn > 0).sum() >= 10

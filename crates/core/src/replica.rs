@@ -63,15 +63,60 @@ pub fn wipe_carrier(samples: &[Complex32], start_cycles: f64, cycles_per_sample:
     wipe_carrier_portable(samples, phasors, out);
 }
 
-const LANES: usize = 8;
-
-/// The phasors of samples 0..LANES and the rotation by LANES samples.
-struct Phasors {
-    lanes: [Complex32; LANES],
-    rotation: Complex32,
+/// A sample type the carrier wipe-off reads: complex f32, or interleaved 16-bit I/Q as recorded (read
+/// straight from the file, without a conversion pass).
+pub trait IqSample: Copy + Send + Sync + 'static {
+    /// The sample as a complex f32.
+    fn to_complex(self) -> Complex32;
+    /// Four samples of each of two streams, interleaved as f32 (re, im) pairs: [a0 b0 a1 b1] and
+    /// [a2 b2 a3 b3].
+    ///
+    /// # Safety
+    /// `a` and `b` must point to four readable samples, and the processor must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load_pairs(a: *const Self, b: *const Self) -> [std::arch::x86_64::__m256; 2];
 }
 
-fn initial_phasors(start_cycles: f64, cycles_per_sample: f64) -> Phasors {
+impl IqSample for Complex32 {
+    #[inline(always)]
+    fn to_complex(self) -> Complex32 {
+        self
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load_pairs(a: *const Self, b: *const Self) -> [std::arch::x86_64::__m256; 2] {
+        use std::arch::x86_64::*;
+        let (a, b) = (_mm256_loadu_pd(a as *const f64), _mm256_loadu_pd(b as *const f64));
+        let (low, high) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        [_mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x20)), _mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x31))]
+    }
+}
+
+impl IqSample for [i16; 2] {
+    #[inline(always)]
+    fn to_complex(self) -> Complex32 {
+        Complex32::new(self[0] as f32, self[1] as f32)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load_pairs(a: *const Self, b: *const Self) -> [std::arch::x86_64::__m256; 2] {
+        use std::arch::x86_64::*;
+        let (a, b) = (_mm_loadu_si128(a as *const __m128i), _mm_loadu_si128(b as *const __m128i));
+        let widen = |v: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(v));
+        [widen(_mm_unpacklo_epi32(a, b)), widen(_mm_unpackhi_epi32(a, b))]
+    }
+}
+
+/// The number of interleaved phasors of a carrier replica.
+pub(crate) const LANES: usize = 8;
+
+/// The phasors of samples 0..LANES and the rotation by LANES samples.
+pub(crate) struct Phasors {
+    pub(crate) lanes: [Complex32; LANES],
+    pub(crate) rotation: Complex32,
+}
+
+pub(crate) fn initial_phasors(start_cycles: f64, cycles_per_sample: f64) -> Phasors {
     let tau = std::f64::consts::TAU;
     let w = -tau * cycles_per_sample;
     let theta0 = -tau * start_cycles;
@@ -124,15 +169,16 @@ fn dot3_portable(x: &[Complex32], a: &[f32], b: &[f32], c: &[f32]) -> [Complex32
 }
 
 #[cfg(target_arch = "x86_64")]
-mod simd {
+pub(crate) mod simd {
     //! AVX2/FMA versions of the carrier wipe-off and the replica dot products, on interleaved complex
     //! f32 (re, im, re, im, ...): a complex product x·p is fmaddsub(x, dup_re(p), swap(x)·dup_im(p)).
     use super::{Phasors, LANES};
     use num_complex::Complex32;
     use std::arch::x86_64::*;
 
+    /// The complex products x·p of the four complex values of `x` and `p`.
     #[inline(always)]
-    unsafe fn complex_multiply(x: __m256, p: __m256) -> __m256 {
+    pub(crate) unsafe fn complex_multiply(x: __m256, p: __m256) -> __m256 {
         let swapped = _mm256_permute_ps(x, 0b10_11_00_01);
         _mm256_fmaddsub_ps(x, _mm256_moveldup_ps(p), _mm256_mul_ps(swapped, _mm256_movehdup_ps(p)))
     }

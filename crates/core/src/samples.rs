@@ -437,6 +437,28 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
         return true;
     }
 
+    // Interleaved I/Q of one sample a chunk, I first, as little-endian 16-bit or 8-bit two's complement
+    // (int16-iq, int8-iq): a flat conversion of the components, which the compiler vectorizes.
+    if spc == 1 && layout.is_complex && enc == Encoding::TC && layout.bit_offset == 0 && !layout.reversed
+        && (layout.field_position(0, 1) == q as usize) && ((q == 16 && layout.word_bytes == 2 && layout.little_endian && cb == 4) || (q == 8 && cb == 2))
+    {
+        let start = out.len();
+        let count = raw.len() / cb;
+        out.resize(start + count, Complex32::new(0.0, 0.0));
+        // SAFETY: Complex32 is two f32 (repr(C)), so the new samples are 2·count contiguous f32.
+        let components = unsafe { std::slice::from_raw_parts_mut(out[start..].as_mut_ptr() as *mut f32, 2 * count) };
+        if q == 16 {
+            for (value, bytes) in components.iter_mut().zip(raw.chunks_exact(2)) {
+                *value = i16::from_le_bytes([bytes[0], bytes[1]]) as f32;
+            }
+        } else {
+            for (value, &byte) in components.iter_mut().zip(raw) {
+                *value = byte as i8 as f32;
+            }
+        }
+        return true;
+    }
+
     // Byte-wide components on byte boundaries (int8-iq and the like): a table per byte value.
     if q == 8 && layout.word_bytes == 1 && layout.bit_offset.is_multiple_of(8) {
         let lut: Vec<f32> = (0..256u64).map(|u| enc.value(u, 8)).collect();

@@ -1,5 +1,5 @@
 //! Bindings of indoorgnss_core::block (reference-assisted block processing).
-use indoorgnss_core::block::bank::{correlate_periods, quiet_shifts};
+use indoorgnss_core::block::bank::{correlate_jobs, quiet_shifts, Job, PeriodCorrelations};
 use indoorgnss_core::block::search::{find_peak, search_blocks, BlockSpan};
 use indoorgnss_core::block::{CodeComb, ReplicaSegment};
 use num_complex::Complex32;
@@ -10,45 +10,86 @@ use pyo3::types::PyDict;
 
 use crate::arrays::contiguous;
 
-/// block_correlate_periods(streams, first_sample, fs_hz, prn, segment_start_sample, segment_code_phase_chips,
-/// segment_code_rate_cps, segment_carrier_cycles, segment_carrier_freq_hz, end_sample, code_span_chips,
-/// code_step_chips) -> list (one per stream) of dicts of epoch_sample (float64, per period), samples (uint32),
-/// values (complex64, periods × offsets), noise (complex64, periods × 2), offsets_chips (float64).
+/// The dict of one stream's per-period correlations (see `block_correlate_jobs`).
+fn period_dict<'py>(py: Python<'py>, out: PeriodCorrelations, comb: &CodeComb) -> PyResult<Bound<'py, PyDict>> {
+    let periods = out.samples.len();
+    let dict = PyDict::new(py);
+    dict.set_item("epoch_sample", out.epoch_sample.into_pyarray(py))?;
+    dict.set_item("samples", out.samples.into_pyarray(py))?;
+    let values = numpy::ndarray::Array2::from_shape_vec((periods, comb.len()), out.values).expect("rows of the comb");
+    let noise = numpy::ndarray::Array2::from_shape_vec((periods, 2), out.noise).expect("two noise correlators");
+    dict.set_item("values", PyArray2::from_owned_array(py, values))?;
+    dict.set_item("noise", PyArray2::from_owned_array(py, noise))?;
+    dict.set_item("offsets_chips", comb.offsets_chips().into_pyarray(py))?;
+    Ok(dict)
+}
+
+/// One job of `block_correlate_jobs`: (prn, segment_start_sample, segment_code_phase_chips, segment_code_rate_cps,
+/// segment_carrier_cycles, segment_carrier_freq_hz, end_sample, stream indices, if_hz).
+type JobArgs<'py> = (u8, PyReadonlyArray1<'py, u64>, PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>,
+                     PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>, u64, Vec<usize>, f64);
+
+/// block_correlate_jobs(streams, first_sample, fs_hz, jobs, code_span_chips, code_step_chips) -> list (one per job) of
+/// lists (one per stream of the job) of dicts of epoch_sample (float64, per period), samples (uint32), values
+/// (complex64, periods × offsets), noise (complex64, periods × 2), offsets_chips (float64).
 ///
-/// Per-code-period correlations of each stream (a list of complex64 arrays of equal length, stream indices
-/// first_sample..; streams on one clock) with a replica that follows the piecewise-linear NCO segments (one
-/// per array element; the last ends at end_sample), at a comb of code-delay offsets ±code_span_chips in
-/// steps of code_step_chips and at two noise delays.
+/// Per-code-period correlations of streams on one clock (complex64 arrays, or int16 arrays of shape
+/// (samples, 2): interleaved I/Q as recorded; equal lengths, stream indices first_sample..) with the
+/// replicas of several satellites, at a comb of code-delay offsets ±code_span_chips in steps of
+/// code_step_chips and at two noise delays. Each job is a tuple (prn, segment_start_sample,
+/// segment_code_phase_chips, segment_code_rate_cps, segment_carrier_cycles, segment_carrier_freq_hz,
+/// end_sample, streams, if_hz): a replica that follows piecewise-linear NCO segments (one per array element;
+/// the last ends at end_sample), correlated with the streams of the indices `streams`, whose IF is if_hz.
+/// The streams are mixed down by their IF once for all the jobs, and each replica's residual carrier is
+/// applied per chip (`indoorgnss_core::block::bank::correlate_periods`); the satellites take turns over
+/// short stretches of the samples, which stay in the processor's cache.
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
-fn block_correlate_periods<'py>(
+fn block_correlate_jobs<'py>(
     py: Python<'py>,
-    streams: Vec<PyReadonlyArray1<'py, Complex32>>,
+    streams: Vec<Bound<'py, PyAny>>,
     first_sample: u64,
     fs_hz: f64,
-    prn: u8,
-    segment_start_sample: PyReadonlyArray1<'py, u64>,
-    segment_code_phase_chips: PyReadonlyArray1<'py, f64>,
-    segment_code_rate_cps: PyReadonlyArray1<'py, f64>,
-    segment_carrier_cycles: PyReadonlyArray1<'py, f64>,
-    segment_carrier_freq_hz: PyReadonlyArray1<'py, f64>,
-    end_sample: u64,
+    jobs: Vec<JobArgs<'py>>,
     code_span_chips: f64,
     code_step_chips: f64,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let n = segment_start_sample.len()?;
-    let lengths = [segment_code_phase_chips.len()?, segment_code_rate_cps.len()?, segment_carrier_cycles.len()?, segment_carrier_freq_hz.len()?];
+) -> PyResult<Vec<Vec<Bound<'py, PyDict>>>> {
+    let mut segments = Vec::with_capacity(jobs.len());
+    let mut combs = Vec::with_capacity(jobs.len());
+    for (prn, start, code, rate, cycles, freq, _, _, _) in &jobs {
+        segments.push(segments_from_columns(start, code, rate, cycles, freq)?);
+        combs.push(CodeComb::new(*prn, code_span_chips, code_step_chips).map_err(PyValueError::new_err)?);
+    }
+    let core_jobs: Vec<Job> = jobs.iter().zip(&segments).map(|(job, segments)| Job { prn: job.0, segments, end_sample: job.6, streams: job.7.clone(), if_hz: job.8 }).collect();
+    let shifts: Vec<[usize; 2]> = combs.iter().map(|c| c.noise_shifts).collect();
+    let (step, sides) = combs.first().map_or((code_step_chips, 0), |c| (c.step_chips, c.steps_per_side));
+    let outs = if let Ok(arrays) = streams.iter().map(|a| a.extract::<PyReadonlyArray1<'py, Complex32>>()).collect::<Result<Vec<_>, _>>() {
+        let data: Vec<_> = arrays.iter().map(contiguous).collect();
+        let slices: Vec<&[Complex32]> = data.iter().map(|d| d.as_ref()).collect();
+        py.detach(|| correlate_jobs(&slices, first_sample, fs_hz, &core_jobs, step, sides, &shifts))
+    } else if let Ok(arrays) = streams.iter().map(|a| a.extract::<PyReadonlyArray2<'py, i16>>()).collect::<Result<Vec<_>, _>>() {
+        if arrays.iter().any(|a| a.as_array().shape()[1] != 2) {
+            return Err(PyValueError::new_err("int16 streams must be arrays of shape (samples, 2): I and Q"));
+        }
+        let data: Vec<_> = arrays.iter().map(contiguous).collect();
+        let slices: Vec<&[[i16; 2]]> = data.iter().map(|d| d.as_chunks::<2>().0).collect();
+        py.detach(|| correlate_jobs(&slices, first_sample, fs_hz, &core_jobs, step, sides, &shifts))
+    } else {
+        return Err(PyValueError::new_err("streams must all be complex64 arrays, or all int16 arrays of shape (samples, 2)"));
+    }
+    .map_err(PyValueError::new_err)?;
+    outs.into_iter().zip(&combs).map(|(job, comb)| job.into_iter().map(|out| period_dict(py, out, comb)).collect()).collect()
+}
+
+/// Replica segments from their columns (arrays of equal length).
+fn segments_from_columns(start: &PyReadonlyArray1<'_, u64>, code: &PyReadonlyArray1<'_, f64>, rate: &PyReadonlyArray1<'_, f64>,
+                         cycles: &PyReadonlyArray1<'_, f64>, freq: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<ReplicaSegment>> {
+    let n = start.len()?;
+    let lengths = [code.len()?, rate.len()?, cycles.len()?, freq.len()?];
     if lengths.iter().any(|&m| m != n) {
         return Err(PyValueError::new_err(format!("segment columns differ in length: {n} and {lengths:?}")));
     }
-    let (start, code, rate, cycles, freq) = (
-        segment_start_sample.as_array(),
-        segment_code_phase_chips.as_array(),
-        segment_code_rate_cps.as_array(),
-        segment_carrier_cycles.as_array(),
-        segment_carrier_freq_hz.as_array(),
-    );
-    let segments: Vec<ReplicaSegment> = (0..n)
+    let (start, code, rate, cycles, freq) = (start.as_array(), code.as_array(), rate.as_array(), cycles.as_array(), freq.as_array());
+    Ok((0..n)
         .map(|i| ReplicaSegment {
             start_sample: start[i],
             code_phase_chips: code[i],
@@ -56,27 +97,7 @@ fn block_correlate_periods<'py>(
             carrier_cycles: cycles[i],
             carrier_freq_hz: freq[i],
         })
-        .collect();
-    let comb = CodeComb::new(prn, code_span_chips, code_step_chips).map_err(PyValueError::new_err)?;
-    let data: Vec<_> = streams.iter().map(contiguous).collect();
-    let slices: Vec<&[Complex32]> = data.iter().map(|d| d.as_ref()).collect();
-    let outs = py
-        .detach(|| correlate_periods(&slices, first_sample, fs_hz, prn, &segments, end_sample, &comb))
-        .map_err(PyValueError::new_err)?;
-    let mut dicts = Vec::with_capacity(outs.len());
-    for out in outs {
-        let periods = out.samples.len();
-        let dict = PyDict::new(py);
-        dict.set_item("epoch_sample", out.epoch_sample.into_pyarray(py))?;
-        dict.set_item("samples", out.samples.into_pyarray(py))?;
-        let values = numpy::ndarray::Array2::from_shape_vec((periods, comb.len()), out.values).expect("rows of the comb");
-        let noise = numpy::ndarray::Array2::from_shape_vec((periods, 2), out.noise).expect("two noise correlators");
-        dict.set_item("values", PyArray2::from_owned_array(py, values))?;
-        dict.set_item("noise", PyArray2::from_owned_array(py, noise))?;
-        dict.set_item("offsets_chips", comb.offsets_chips().into_pyarray(py))?;
-        dicts.push(dict);
-    }
-    Ok(dicts)
+        .collect())
 }
 
 /// block_search(values, wipe, times_s, block_first_period, block_periods, doppler_offsets_hz,
@@ -163,7 +184,7 @@ fn block_quiet_shifts(prn: u8) -> PyResult<(usize, usize)> {
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(block_correlate_periods, m)?)?;
+    m.add_function(wrap_pyfunction!(block_correlate_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(block_search, m)?)?;
     m.add_function(wrap_pyfunction!(block_find_peak, m)?)?;
     m.add_function(wrap_pyfunction!(block_find_peaks, m)?)?;

@@ -190,6 +190,21 @@ class IfSource:
             out = -out
         return out
 
+    def read_iq16(self, start: int, count: int) -> np.ndarray | None:
+        """``count`` samples from sample ``start`` as they are recorded, an int16 array of shape (count, 2)
+        (I, Q) viewing the file without a copy, when the stream is int16-iq and needs no sign change; None
+        otherwise (use ``read_samples``)."""
+        f = self.sample_format
+        layout = (f.chunk_bytes, f.word_bytes, f.little_endian, f.samples_per_chunk, f.bit_offset, f.quantization_bits,
+                  f.is_complex, f.encoding, f.reversed)
+        if layout != (4, 2, True, 1, 0, 16, True, "TC", False) or self.conjugate or self.negate:
+            return None
+        if start < 0 or count < 0 or start + count > self.sample_count:
+            raise ConfigurationError(
+                f"samples {start} to {start + count} are outside {self.path.name}, which holds "
+                f"{self.sample_count} samples ({self.duration_s:.6g} s)")
+        return self._bytes()[4 * start:4 * (start + count)].view(np.int16).reshape(count, 2)
+
     def read(self, start_s: float = 0.0, duration_s: float | None = None) -> np.ndarray:
         """The samples from ``start_s`` for ``duration_s`` seconds (to the end if None), as complex64."""
         start = self.sample_index(start_s)

@@ -2,7 +2,7 @@
 
 The reference channel's NCOs (from the standard receiver's tracking, or open loop from an acquisition)
 define a replica; both streams are correlated with it period by period at a comb of code-delay offsets
-(Rust `block_correlate_periods`). The reference's own prompt phasor of each period wipes the data bits,
+(Rust `block_correlate_jobs`). The reference's own prompt phasor of each period wipes the data bits,
 the reference's tracking error and the shared oscillator's phase off the rover's correlations; each
 block of coherent length T_c is then searched on a grid of Doppler and code-delay offsets (Rust
 `block_search`). The grid's maximum is the maximum-likelihood estimate of the differential Doppler
@@ -224,7 +224,7 @@ def replica_open_loop(prn: int, doppler_hz: float, code_delay_chips: float, fs_h
 
 @dataclass
 class PeriodTable:
-    """Per-code-period correlations of one stream with a replica (as `block_correlate_periods`)."""
+    """Per-code-period correlations of one stream with a replica (as `block_correlate_jobs`)."""
 
     epoch_sample: np.ndarray
     samples: np.ndarray
@@ -239,15 +239,27 @@ def correlate_segments(buffers, first_sample: int, replica: Replica, first_segme
                        fs_hz: float, config: BlockConfig) -> list[PeriodTable]:
     """Correlate streams on one clock (`buffers`: complex64 samples from stream index `first_sample`) with
     segments first_segment..stop_segment of `replica`; one PeriodTable per stream."""
-    i, j = first_segment, stop_segment
-    end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
-    outs = _core.block_correlate_periods(
-        list(buffers), first_sample, fs_hz, replica.prn, replica.start_sample[i:j], replica.code_phase_chips[i:j],
-        replica.code_rate_cps[i:j], replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end,
-        config.code_span_chips, config.code_step_chips)
-    starts = replica.start_sample[i:j].astype(np.int64)
-    segment = i + np.searchsorted(starts, np.ceil(outs[0]["epoch_sample"]).astype(np.int64), side="right") - 1
-    return [table_from_core(out, segment) for out in outs]
+    return correlate_jobs(buffers, first_sample, [(replica, first_segment, stop_segment, list(range(len(buffers))))],
+                          fs_hz, config)[0]
+
+
+def correlate_jobs(buffers, first_sample: int, jobs, fs_hz: float, config: BlockConfig) -> list[list[PeriodTable]]:
+    """`correlate_segments` for several replicas over the same samples in one Rust call (the satellites take
+    turns over stretches that stay in the processor's cache): `jobs` holds (replica, first_segment,
+    stop_segment, stream indices into `buffers`); one list of PeriodTables (one per listed stream) per job."""
+    arguments = []
+    for replica, i, j, _streams in jobs:
+        end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
+        arguments.append((replica.prn, replica.start_sample[i:j], replica.code_phase_chips[i:j], replica.code_rate_cps[i:j],
+                          replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end, list(_streams), float(replica.if_hz)))
+    outs = _core.block_correlate_jobs(list(buffers), first_sample, fs_hz, arguments, config.code_span_chips, config.code_step_chips)
+    tables = []
+    for (replica, i, j, _streams), job in zip(jobs, outs):
+        starts = replica.start_sample[i:j].astype(np.int64)
+        epochs = job[0]["epoch_sample"] if job else np.zeros(0)
+        segment = i + np.searchsorted(starts, np.ceil(epochs).astype(np.int64), side="right") - 1
+        tables.append([table_from_core(out, segment) for out in job])
+    return tables
 
 
 def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig, progress=None) -> list[PeriodTable]:
@@ -284,7 +296,7 @@ def concatenate_tables(parts: list[PeriodTable]) -> PeriodTable:
 
 
 def table_from_core(out: dict, segment: np.ndarray) -> PeriodTable:
-    """A PeriodTable from one stream's output of `block_correlate_periods` and the periods' segment indices."""
+    """A PeriodTable from one stream's output of `block_correlate_jobs` and the periods' segment indices."""
     return PeriodTable(out["epoch_sample"], out["samples"], out["values"], out["noise"], out["offsets_chips"], segment)
 
 
@@ -300,8 +312,15 @@ def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig
     recordings shorter than an epoch): the periods whose mid time lies within ±T_c/2 of the centre, kept
     when at least 95 % of T_c is present and every period is usable. `centres_between` = (low, high)
     keeps only the centres in (low, high] (blocks made window by window)."""
+    time_s, first, periods = _block_span_arrays(mid_times_s, usable, config, from_start, origin_s, centres_between)
+    return pd.DataFrame({"time_s": time_s, "first_period": first, "periods": periods})
+
+
+def _block_span_arrays(mid_times_s, usable, config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
+                       centres_between: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`block_spans` as three arrays: centre times (s), first periods and period counts."""
     if mid_times_s.size == 0:
-        return pd.DataFrame(columns=["time_s", "first_period", "periods"])
+        return np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int64)
     half = config.coherent_s / 2
     rate = config.rate_hz
     if from_start:
@@ -319,7 +338,7 @@ def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig
     bad = np.concatenate([[0], np.cumsum(~usable)])
     expected = config.coherent_s * 1e3
     keep = ((stop - first) >= 0.95 * expected) & (bad[stop] - bad[first] == 0)
-    return pd.DataFrame({"time_s": centres[keep], "first_period": first[keep], "periods": stop[keep] - first[keep]})
+    return centres[keep], first[keep].astype(np.int64), (stop[keep] - first[keep]).astype(np.int64)
 
 
 def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
@@ -327,6 +346,21 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
                     centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
     """One row per block of the rover's differential estimates (see `BLOCK_COLUMNS`; the blocks are placed
     as `block_spans` places them)."""
+    return blocks_frame([estimate_block_columns(rover, reference, replica, fs_hz, config, from_start, origin_s, centres_between)])
+
+
+def blocks_frame(parts: list[dict[str, np.ndarray]]) -> pd.DataFrame:
+    """One table of blocks (`BLOCK_COLUMNS`) from the columns of `estimate_block_columns` calls."""
+    parts = [p for p in parts if p is not None]
+    if not parts:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    return pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS})
+
+
+def estimate_block_columns(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
+                           config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
+                           centres_between: tuple[float, float] | None = None) -> dict[str, np.ndarray] | None:
+    """`estimate_blocks` as columns (one array per name of `BLOCK_COLUMNS`), or None without blocks."""
     if not np.array_equal(rover.epoch_sample, reference.epoch_sample):
         raise ConfigurationError(f"PRN {replica.prn}: the two streams' periods differ (not one replica?)")
     mid = (rover.epoch_sample + 0.5 * rover.samples) / fs_hz
@@ -336,18 +370,15 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
     seg = rover.segment
     usable = (magnitude > 0) & replica.reference_locked[seg] & (replica.reference_cn0_dbhz[seg] >= config.min_reference_cn0_dbhz)
     wipe = np.where(magnitude > 0, np.conj(prompt) / np.where(magnitude > 0, magnitude, 1), 0).astype(np.complex64)
-    spans = block_spans(mid, usable, config, from_start, origin_s, centres_between)
-    if spans.empty:
-        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    centres, first, count = _block_span_arrays(mid, usable, config, from_start, origin_s, centres_between)
+    if centres.size == 0:
+        return None
     dopplers = config.doppler_offsets_hz
     offsets = rover.offsets_chips
-    grids = _core.block_search(np.ascontiguousarray(rover.values), wipe, mid,
-                               spans["first_period"].to_numpy().astype(np.uint64),
-                               spans["periods"].to_numpy().astype(np.uint64), dopplers, config.subblock_periods)
-    first = spans["first_period"].to_numpy()
-    count = spans["periods"].to_numpy()
+    grids = _core.block_search(np.ascontiguousarray(rover.values), wipe, mid, first.astype(np.uint64), count.astype(np.uint64),
+                               dopplers, config.subblock_periods)
     stop = first + count
-    blocks = np.arange(len(spans))
+    blocks = np.arange(len(centres))
     # The grid maxima, refined (Rust `find_peak` on each grid), and the parabola's peak value along each axis.
     f, c, energy, f_frac, c_frac, on_edge = _core.block_find_peaks(grids)
     f, c = f.astype(np.int64), c.astype(np.int64)
@@ -382,25 +413,27 @@ def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica
         ref_power = prefix(magnitude.astype(np.float64) ** 2)
         ref_signal = (ref_power[stop] - ref_power[first]) / count - ref_sigma2
         ref_cn0 = np.where(ref_signal > 0, 10 * np.log10(ref_signal / (ref_sigma2 * period_s)), np.nan)
-    # The reference's delay relative to its NCO: the maximum of its coherent code profile.
-    wiped_reference = prefix(reference.values.astype(np.complex128) * wipe[:, None])
-    profiles = (np.abs(wiped_reference[stop] - wiped_reference[first]) ** 2).astype(np.float32)
-    _, r, _, _, r_frac, _ = _core.block_find_peaks(profiles[:, None, :])
-    offsets = rover.offsets_chips
-    table = pd.DataFrame({
-        "prn": replica.prn, "receiver_time_s": spans["time_s"].to_numpy(), "periods": count,
-        "rover_code_offset_chips": offsets[c] + c_frac * config.code_step_chips,
-        "reference_code_offset_chips": offsets[r.astype(np.int64)] + r_frac * config.code_step_chips,
-        "differential_doppler_hz": dopplers[f] + f_frac * config.doppler_step_hz,
-        "reference_doppler_hz": reference_block_doppler(replica, seg, mid, first, stop),
-        "cn0_dbhz": cn0, "reference_cn0_dbhz": ref_cn0, "detection_statistic": statistic, "threshold": threshold,
-        "detected": statistic > threshold, "peak_on_edge": on_edge,
-    })
-    table["differential_code_chips"] = table.rover_code_offset_chips - table.reference_code_offset_chips
-    table["differential_code_m"] = table.differential_code_chips * CHIP_M
-    table["doppler_hz"] = table.differential_doppler_hz + table.reference_doppler_hz  # Equation 4-12
-    table["cross_correlation_prn"] = 0
-    return table[BLOCK_COLUMNS]
+    # The reference's delay relative to its NCO: the maximum of its coherent code profile (the Rust search
+    # at zero Doppler offset: the energy of the block's coherent sum at each code offset).
+    profiles = _core.block_search(np.ascontiguousarray(reference.values), wipe, mid, first.astype(np.uint64),
+                                  count.astype(np.uint64), np.zeros(1), config.subblock_periods)
+    _, r, _, _, r_frac, _ = _core.block_find_peaks(profiles)
+    rover_offset = offsets[c] + c_frac * config.code_step_chips
+    reference_offset = offsets[r.astype(np.int64)] + r_frac * config.code_step_chips
+    differential_doppler = dopplers[f] + f_frac * config.doppler_step_hz
+    reference_doppler = reference_block_doppler(replica, seg, mid, first, stop)
+    differential_code = rover_offset - reference_offset
+    columns = {
+        "prn": np.full(len(centres), replica.prn, dtype=np.int64), "receiver_time_s": centres, "periods": count,
+        "differential_doppler_hz": differential_doppler, "differential_code_chips": differential_code,
+        "differential_code_m": differential_code * CHIP_M,
+        "doppler_hz": differential_doppler + reference_doppler,  # Equation 4-12
+        "reference_doppler_hz": reference_doppler, "cn0_dbhz": cn0, "reference_cn0_dbhz": ref_cn0,
+        "detected": statistic > threshold, "detection_statistic": statistic, "threshold": np.full(len(centres), threshold),
+        "rover_code_offset_chips": rover_offset, "reference_code_offset_chips": reference_offset, "peak_on_edge": on_edge,
+        "cross_correlation_prn": np.zeros(len(centres), dtype=np.int64),
+    }
+    return {name: columns[name] for name in BLOCK_COLUMNS}
 
 
 def parabola_peak(a, b, c):
@@ -428,18 +461,27 @@ def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.Data
         return out
     reach = config.doppler_span_hz + max(5.0 / config.coherent_s, 60.0)
     floor_dbhz = GOLD_CROSS_CORRELATION_DB - 10 * math.log10(config.coherent_s)
-    for _, rows in out.groupby("receiver_time_s"):
-        if len(rows) < 2:
-            continue
-        doppler = rows.reference_doppler_hz.to_numpy()
-        cn0 = np.nan_to_num(rows.cn0_dbhz.to_numpy(dtype=float), nan=-np.inf)
-        prns = rows.prn.to_numpy()
-        beat = np.abs((doppler[:, None] - doppler[None, :] + 500.0) % 1000.0 - 500.0)
-        audible = np.broadcast_to(cn0[None, :] >= floor_dbhz, beat.shape)
-        candidate = (beat <= reach) & audible & ~np.eye(len(rows), dtype=bool)
-        power = np.where(candidate, cn0[None, :], -np.inf)
-        worst = np.argmax(power, axis=1)
-        out.loc[rows.index, "cross_correlation_prn"] = np.where(candidate.any(axis=1), prns[worst], 0)
+    # The blocks of each epoch side by side: row g of the (epochs × most satellites) arrays holds epoch g.
+    times = out.receiver_time_s.to_numpy(dtype=float)
+    order = np.argsort(times, kind="stable")
+    _, group, sizes = np.unique(times[order], return_inverse=True, return_counts=True)
+    slot = np.arange(len(order)) - np.concatenate([[0], np.cumsum(sizes)[:-1]])[group]
+    shape = (len(sizes), int(sizes.max()))
+    present = np.zeros(shape, bool)
+    present[group, slot] = True
+    doppler, cn0, prns = np.zeros(shape), np.full(shape, -np.inf), np.zeros(shape, np.int64)
+    doppler[group, slot] = out.reference_doppler_hz.to_numpy(dtype=float)[order]
+    cn0[group, slot] = np.nan_to_num(out.cn0_dbhz.to_numpy(dtype=float)[order], nan=-np.inf)
+    prns[group, slot] = out.prn.to_numpy()[order]
+    beat = np.abs((doppler[:, :, None] - doppler[:, None, :] + 500.0) % 1000.0 - 500.0)
+    audible = (cn0 >= floor_dbhz)[:, None, :]
+    candidate = (beat <= reach) & audible & present[:, None, :] & ~np.eye(shape[1], dtype=bool)[None]
+    power = np.where(candidate, cn0[:, None, :], -np.inf)
+    worst = np.argmax(power, axis=2)
+    flagged = np.where(candidate.any(axis=2), np.take_along_axis(prns, worst, axis=1), 0)
+    values = np.zeros(len(order), np.int64)
+    values[order] = flagged[group, slot]
+    out["cross_correlation_prn"] = values
     return out
 
 

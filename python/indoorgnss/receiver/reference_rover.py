@@ -13,7 +13,7 @@ import pandas as pd
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
 from indoorgnss.receiver.block_processing import (BLOCK_COLUMNS, CHIP_M, BlockConfig, PeriodTable, Replica,
-                                                  concatenate_tables, correlate_segments, estimate_blocks,
+                                                  blocks_frame, concatenate_tables, correlate_jobs, estimate_block_columns,
                                                   flag_cross_correlation, replica_from_tracking, replica_open_loop)
 from indoorgnss.receiver.pipeline import ReceiverRun, run_receiver
 
@@ -109,35 +109,45 @@ class _Satellite:
         self.origin_s: float | None = None
 
 
-def _correlate_window(sat: _Satellite, buffers, first_sample: int, last_segment: int, fs: float, config: BlockConfig) -> None:
-    """Correlate the satellite's segments next_segment..last_segment with both streams' samples (`buffers`,
-    starting at `first_sample`) and keep the periods."""
-    i, j = sat.next_segment, last_segment
-    if sat.rover_replica is sat.replica:
-        reference, rover = correlate_segments(buffers, first_sample, sat.replica, i, j, fs, config)
-    else:
-        reference, = correlate_segments(buffers[:1], first_sample, sat.replica, i, j, fs, config)
-        rover, = correlate_segments(buffers[1:], first_sample, sat.rover_replica, i, j, fs, config)
-    sat.reference.append(reference)
-    sat.rover.append(rover)
-    sat.next_segment = j
+def _correlate_window(picks, buffers, first_sample: int, fs: float, config: BlockConfig) -> None:
+    """Correlate each picked satellite's segments next_segment..last_segment (`picks`: (satellite,
+    last_segment)) with both streams' samples (`buffers`, starting at `first_sample`) in one Rust call, and
+    keep the periods."""
+    jobs = []
+    for sat, j in picks:
+        if sat.rover_replica is sat.replica:
+            jobs.append((sat.replica, sat.next_segment, j, [0, 1]))
+        else:  # front ends with different IFs: one replica per stream
+            jobs += [(sat.replica, sat.next_segment, j, [0]), (sat.rover_replica, sat.next_segment, j, [1])]
+    tables = iter(correlate_jobs(buffers, first_sample, jobs, fs, config))
+    for sat, j in picks:
+        if sat.rover_replica is sat.replica:
+            reference, rover = next(tables)
+        else:
+            (reference,), (rover,) = next(tables), next(tables)
+        sat.reference.append(reference)
+        sat.rover.append(rover)
+        sat.next_segment = j
 
 
-def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> pd.DataFrame | None:
+def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> dict | None:
     """Estimate the blocks whose span and noise window the kept periods cover (all that remain when
-    `final`), then drop the periods no later block needs."""
-    if not sat.rover or sum(len(t.samples) for t in sat.rover) == 0:
+    `final`), then drop the periods no later block needs: their columns (`estimate_block_columns`)."""
+    kept = [t for t in sat.rover if len(t.samples)]
+    if not kept:
         return None
+    half = config.coherent_s / 2
+    reach = max(half, config.noise_window_s / 2) + 2e-3
+    first_mid = (kept[0].epoch_sample[0] + 0.5 * kept[0].samples[0]) / fs
+    last_mid = (kept[-1].epoch_sample[-1] + 0.5 * kept[-1].samples[-1]) / fs
+    high = np.inf if final else last_mid - reach
+    if not final and high - max(sat.done_until_s, first_mid) < EMIT_EVERY_S:
+        return None  # wait for more periods (fewer, larger estimate calls)
     reference, rover = concatenate_tables(sat.reference), concatenate_tables(sat.rover)
     mid = (rover.epoch_sample + 0.5 * rover.samples) / fs
-    half = config.coherent_s / 2
     if sat.origin_s is None:
         sat.origin_s = mid[0] - 0.5e-3 + half
-    reach = max(half, config.noise_window_s / 2) + 2e-3
-    high = np.inf if final else mid[-1] - reach
-    if not final and high - max(sat.done_until_s, mid[0]) < EMIT_EVERY_S:
-        return None  # wait for more periods (fewer, larger estimate calls)
-    blocks = estimate_blocks(rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high))
+    blocks = estimate_block_columns(rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high))
     if not final:
         sat.done_until_s = high
         keep = mid >= high - reach
@@ -147,6 +157,16 @@ def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bo
         sat.rover = [PeriodTable(*(getattr(rover, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
                                  rover.offsets_chips, rover.segment[first:])]
     return blocks
+
+
+def _read_window(reference_source, rover_source, first: int, count: int) -> tuple:
+    """Both streams' samples first..first+count: as recorded (int16 I/Q views of the files, which the Rust
+    bank reads directly) where both streams allow it, else decoded to complex64."""
+    sources = (reference_source, rover_source)
+    raw = tuple(getattr(source, "read_iq16", lambda *_: None)(first, count) for source in sources)
+    if all(r is not None for r in raw):
+        return raw
+    return tuple(np.ascontiguousarray(source.read_samples(first, count), dtype=np.complex64) for source in sources)
 
 
 def process_rover(reference_source, rover_source, replicas: dict[int, Replica], config: BlockConfig,
@@ -171,18 +191,17 @@ def process_rover(reference_source, rover_source, replicas: dict[int, Replica], 
         picks = [(sat, j) for sat, j in picks if j > sat.next_segment]
         if picks:
             need = min(count, max(int(sat.ends[j - 1]) for sat, j in picks))
-            buffers = tuple(np.ascontiguousarray(source.read_samples(window_start, need - window_start), dtype=np.complex64)
-                            for source in (reference_source, rover_source))
-            for sat, j in picks:
-                _correlate_window(sat, buffers, window_start, j, fs, config)
+            buffers = _read_window(reference_source, rover_source, window_start, need - window_start)
+            _correlate_window(picks, buffers, window_start, fs, config)
+            for sat, _ in picks:
                 tables.append(_emit_blocks(sat, fs, config, from_start, final=False))
         if progress is not None:
             progress(min(window_end, finish) - begin, finish - begin)
     tables += [_emit_blocks(sat, fs, config, from_start, final=True) for sat in satellites]
-    tables = [t for t in tables if t is not None and not t.empty]
-    if not tables:
-        return pd.DataFrame(columns=BLOCK_COLUMNS)
-    blocks = pd.concat(tables, ignore_index=True).sort_values(["prn", "receiver_time_s"], kind="stable").reset_index(drop=True)
+    blocks = blocks_frame(tables)
+    if blocks.empty:
+        return blocks
+    blocks = blocks.sort_values(["prn", "receiver_time_s"], kind="stable").reset_index(drop=True)
     return flag_cross_correlation(blocks, config)
 
 

@@ -3,10 +3,11 @@
 
 use num_complex::Complex32;
 
+use super::pair_sums::{chip_phasors, ChipPhasor, PairSums};
 use super::{CodeComb, ReplicaSegment};
 use crate::codes::ca_code;
 use crate::constants::CA_CODE_LENGTH;
-use crate::replica::{dot3, wipe_carrier};
+use crate::replica::IqSample;
 
 const PAD: usize = 2;
 const TABLE: usize = 4096;
@@ -54,46 +55,129 @@ fn find_quiet_shifts(prn: u8) -> Result<[usize; 2], String> {
 fn code_table(prn: u8) -> Result<Box<[f32; TABLE]>, String> {
     let code = ca_code(prn).ok_or_else(|| format!("no C/A code for PRN {prn}"))?;
     let mut table = Box::new([0f32; TABLE]);
-    for (i, value) in table.iter_mut().enumerate() {
-        *value = code[(i + CA_CODE_LENGTH - PAD) % CA_CODE_LENGTH] as f32;
+    let mut chip = CA_CODE_LENGTH - PAD;
+    for value in table.iter_mut() {
+        *value = code[chip] as f32;
+        chip = if chip + 1 == CA_CODE_LENGTH { 0 } else { chip + 1 };
     }
     Ok(table)
 }
 
+/// One satellite's work for [`correlate_jobs`]: the replica of `prn` described by `segments`
+/// (ascending starts; the last one ends at `end_sample`), correlated with the streams listed in
+/// `streams` (indices into the streams of the call), whose IF is `if_hz`.
+#[derive(Clone, Debug)]
+pub struct Job<'a> {
+    pub prn: u8,
+    pub segments: &'a [ReplicaSegment],
+    pub end_sample: u64,
+    pub streams: Vec<usize>,
+    pub if_hz: f64,
+}
+
+/// The largest difference between a replica's carrier frequency and its stream's IF (the Doppler and
+/// the receiver's frequency offset) that the bank accepts, Hz: over a chip, a residual carrier this
+/// far off turns by 2π·0.049 rad, and the correlation loses sinc²(0.049) = 0.03 dB.
+pub const MAX_RESIDUAL_HZ: f64 = 50_000.0;
+
 /// Correlate each of `streams` (sample slices of equal length, stream indices `first_sample`..; the
 /// reference and the rover on one clock) with the replica of `prn` described by `segments` (ascending
 /// starts; the last one ends at `end_sample`), one code period at a time: for every whole code period
-/// inside both the samples and its segment, the carrier-wiped samples are correlated with the code
-/// delayed by each offset of `comb` and by its two noise shifts. One output per stream.
+/// inside both the samples and its segment, the samples, mixed down by the replica's carrier, are
+/// correlated with the code delayed by each offset of `comb` and by its two noise shifts. One output
+/// per stream.
 ///
 /// A period is the span between two successive code epochs of the replica; periods are counted as
 /// the tracking channel counts them (`ceil((1023 − phase)/step)` samples from each epoch), so that a
-/// tracking integration is a whole number of periods. The code geometry of a period (the replicas per
-/// sample, the comb's bins) is computed once and applied to every stream.
-pub fn correlate_periods(
-    streams: &[&[Complex32]],
+/// tracking integration is a whole number of periods. The code geometry of a period (the chip
+/// bounds, the comb's bins) is computed once and applied to every stream.
+///
+/// The carrier is wiped off in two stages: the streams are mixed down by their IF `if_hz` once for
+/// all the satellites, and the residual carrier (the replica's frequency less the IF, its Doppler) is
+/// applied once per chip, at the chip's centre, to the chip's sums; see [`MAX_RESIDUAL_HZ`].
+#[allow(clippy::too_many_arguments)]
+pub fn correlate_periods<T: IqSample>(
+    streams: &[&[T]],
     first_sample: u64,
     fs_hz: f64,
+    if_hz: f64,
     prn: u8,
     segments: &[ReplicaSegment],
     end_sample: u64,
     comb: &CodeComb,
 ) -> Result<Vec<PeriodCorrelations>, String> {
+    let job = Job { prn, segments, end_sample, streams: (0..streams.len()).collect(), if_hz };
+    let mut outs = correlate_jobs(streams, first_sample, fs_hz, &[job], comb.step_chips, comb.steps_per_side, &[comb.noise_shifts])?;
+    Ok(outs.pop().unwrap_or_default())
+}
+
+/// [`correlate_periods`] for several satellites over the same samples at once: one output per job,
+/// one [`PeriodCorrelations`] per stream of the job. The combs have `steps_per_side` offsets of
+/// `step_chips` on each side, and job i's noise shifts are `noise_shifts[i]`. The streams are mixed
+/// down by their IF once for all the jobs (the jobs that share a stream must agree on its IF), a
+/// short stretch at a time, and the satellites take turns over each stretch while it is in the cache.
+pub fn correlate_jobs<T: IqSample>(
+    streams: &[&[T]],
+    first_sample: u64,
+    fs_hz: f64,
+    jobs: &[Job],
+    step_chips: f64,
+    steps_per_side: usize,
+    noise_shifts: &[[usize; 2]],
+) -> Result<Vec<Vec<PeriodCorrelations>>, String> {
     if !(fs_hz > 0.0) {
         return Err(format!("the sampling rate must be positive, not {fs_hz} Hz"));
     }
-    let Some(count) = streams.first().map(|s| s.len()) else {
-        return Ok(Vec::new());
-    };
+    let count = streams.first().map_or(0, |s| s.len());
     if streams.iter().any(|s| s.len() != count) {
         return Err("the streams must hold the same samples (equal lengths)".into());
     }
-    let table = code_table(prn)?;
-    let stream_end = first_sample + count as u64;
-    let mut outs = vec![PeriodCorrelations::default(); streams.len()];
-    let chips = ChipTables::new(&table, comb);
-    let mut work = PeriodWork::default();
-    let length = CA_CODE_LENGTH as f64;
+    if noise_shifts.len() != jobs.len() {
+        return Err(format!("{} jobs but {} pairs of noise shifts", jobs.len(), noise_shifts.len()));
+    }
+    if streams.len() > MAX_STREAMS {
+        return Err(format!("at most {MAX_STREAMS} streams, not {}", streams.len()));
+    }
+    let mut tables = Vec::with_capacity(jobs.len());
+    for (job, &shifts) in jobs.iter().zip(noise_shifts) {
+        let distinct = job.streams.iter().enumerate().all(|(i, s)| !job.streams[..i].contains(s));
+        if !distinct || job.streams.iter().any(|&s| s >= streams.len()) {
+            return Err(format!("PRN {}: the job's streams {:?} must be distinct streams of the {}", job.prn, job.streams, streams.len()));
+        }
+        check_segments(job.segments, job.end_sample, fs_hz, job.if_hz)?;
+        let comb = CodeComb { step_chips, steps_per_side, noise_shifts: shifts };
+        tables.push((ChipTables::new(&*code_table(job.prn)?, &comb), comb));
+    }
+    let mut if_hz: Vec<Option<f64>> = vec![None; streams.len()];
+    for job in jobs {
+        for &s in &job.streams {
+            match if_hz[s] {
+                Some(f) if f != job.if_hz => return Err(format!("stream {s} has the IF {f} Hz for one job and {} Hz for PRN {}", job.if_hz, job.prn)),
+                _ => if_hz[s] = Some(job.if_hz),
+            }
+        }
+    }
+    let mixes = Mixes { cycles_per_sample: if_hz.iter().map(|f| f.unwrap_or(0.0) / fs_hz).collect(), used: if_hz.iter().map(|f| f.is_some()).collect() };
+    let mut outs: Vec<Vec<PeriodCorrelations>> = jobs.iter().map(|job| vec![PeriodCorrelations::default(); job.streams.len()]).collect();
+    if count == 0 {
+        return Ok(outs);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the features the function is compiled for were just detected.
+            unsafe { run_jobs_avx2(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs) };
+            return Ok(outs);
+        }
+    }
+    run_jobs_portable(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs);
+    Ok(outs)
+}
+
+fn check_segments(segments: &[ReplicaSegment], end_sample: u64, fs_hz: f64, if_hz: f64) -> Result<(), String> {
+    if !if_hz.is_finite() {
+        return Err(format!("the IF must be finite, not {if_hz} Hz"));
+    }
     for (i, segment) in segments.iter().enumerate() {
         let segment_end = segments.get(i + 1).map_or(end_sample, |next| next.start_sample);
         if segment_end < segment.start_sample {
@@ -102,220 +186,531 @@ pub fn correlate_periods(
         if !(segment.code_rate_cps > 0.0 && segment.code_phase_chips.is_finite() && segment.carrier_freq_hz.is_finite()) {
             return Err(format!("replica segment {i} has an invalid code rate or phase"));
         }
-        let step = segment.code_rate_cps / fs_hz;
-        let carrier_step = segment.carrier_freq_hz / fs_hz;
-        // Walk to the first code epoch at or after the segment start.
-        let mut phase = segment.code_phase_chips.rem_euclid(length);
-        let mut pos = segment.start_sample;
-        if phase >= step {
-            let n = ((length - phase) / step).ceil() as u64;
-            pos += n;
-            phase += n as f64 * step - length;
+        if segment.code_rate_cps >= fs_hz {
+            return Err(format!("the sampling rate {fs_hz} Hz must exceed the code rate ({} chips/s of segment {i})", segment.code_rate_cps));
         }
-        loop {
-            let n = ((length - phase) / step).ceil().max(1.0) as u64;
-            if pos + n > segment_end || pos + n > stream_end {
-                break;
-            }
-            if pos >= first_sample {
-                let o = (pos - first_sample) as usize;
-                let elapsed = (pos - segment.start_sample) as f64;
-                let start_cycles = (segment.carrier_cycles + elapsed * carrier_step).rem_euclid(1.0);
-                process_period(&mut work, streams, o..o + n as usize, phase, step, start_cycles, carrier_step, comb, &chips, &mut outs);
-                for out in outs.iter_mut() {
-                    out.epoch_sample.push(pos as f64 - phase / step);
-                    out.samples.push(n as u32);
-                }
-            }
-            pos += n;
-            phase += n as f64 * step - length;
+        if (segment.carrier_freq_hz - if_hz).abs() > MAX_RESIDUAL_HZ {
+            return Err(format!("replica segment {i}'s carrier, {} Hz, is more than {MAX_RESIDUAL_HZ} Hz from the IF {if_hz} Hz", segment.carrier_freq_hz));
         }
     }
-    Ok(outs)
+    Ok(())
 }
 
-/// The ±1 chip values of a PRN's prompt and noise replicas, and its chip transitions.
+/// Samples the satellites take turns over (a few code periods at 5 MHz: the streams' mixed-down sums of
+/// a stretch stay in the cache while every satellite correlates them).
+const STRETCH_SAMPLES: u64 = 16_384;
+
+/// The IF mixing of each stream, cycles a sample, and whether a job uses the stream.
+struct Mixes {
+    cycles_per_sample: Vec<f64>,
+    used: Vec<bool>,
+}
+
+impl Mixes {
+    /// The streams of pair `pair`: 2·pair and 2·pair + 1, or the last stream twice.
+    fn pair_streams(&self, pair: usize) -> [usize; 2] {
+        [2 * pair, (2 * pair + 1).min(self.used.len() - 1)]
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_jobs_avx2<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
+                        mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
+    run_jobs_portable(streams, first_sample, fs_hz, jobs, tables, mixes, outs);
+}
+
+/// The period loop of `correlate_jobs` over validated jobs (compiled twice: for AVX2/FMA and plain).
+/// Each round mixes the samples from the first pending period to the end of the next stretch down
+/// once, and every job correlates its periods that end within them.
+#[inline(always)]
+fn run_jobs_portable<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
+                     mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
+    let stream_end = first_sample + streams[0].len() as u64;
+    let mut cursors: Vec<Cursor> = jobs.iter().map(|job| Cursor::new(job.segments, job.end_sample, fs_hz, first_sample, stream_end)).collect();
+    let pairs = streams.len().div_ceil(2);
+    let mut sums: Vec<PairSums> = vec![PairSums::default(); pairs];
+    let mut work = PeriodWork::default();
+    let mut limit = first_sample;
+    loop {
+        limit = (limit + STRETCH_SAMPLES).min(stream_end);
+        let mut base = None;
+        let mut pending = false;
+        for cursor in cursors.iter_mut() {
+            if let Some(period) = cursor.peek() {
+                pending = true;
+                if period.pos + period.n <= limit {
+                    base = Some(base.map_or(period.pos, |b: u64| b.min(period.pos)));
+                }
+            }
+        }
+        if !pending {
+            break;
+        }
+        let Some(base) = base else { continue };
+        let range = (base - first_sample) as usize..(limit - first_sample) as usize;
+        for (pair, sums) in sums.iter_mut().enumerate() {
+            let lanes = mixes.pair_streams(pair);
+            if lanes.iter().any(|&s| mixes.used[s]) {
+                let step = lanes.map(|s| mixes.cycles_per_sample[s]);
+                let start = step.map(|step| fraction(base as f64 * step));
+                sums.fill(lanes.map(|s| &streams[s][range.clone()]), start, step);
+            }
+        }
+        for (j, cursor) in cursors.iter_mut().enumerate() {
+            let (chips, comb) = (&tables[j].0, &tables[j].1);
+            while let Some(period) = cursor.peek() {
+                if period.pos + period.n > limit {
+                    break;
+                }
+                process_period(&mut work, &sums, &jobs[j].streams, base, &period, mixes, comb, chips, &mut outs[j]);
+                for out in outs[j].iter_mut() {
+                    out.epoch_sample.push(period.pos as f64 - period.phase / period.step);
+                    out.samples.push(period.n as u32);
+                }
+                cursor.advance(&period);
+            }
+        }
+    }
+}
+
+/// x − ⌊x⌋ (floor is one instruction; rem_euclid a libm call).
+#[inline(always)]
+fn fraction(x: f64) -> f64 {
+    x - x.floor()
+}
+
+/// One code period of a replica: its first sample, length, code phase at the first sample (chips, in
+/// [0, step)), code step (chips a sample), carrier phase at the first sample (cycles, fraction) and
+/// carrier step (cycles a sample).
+#[derive(Clone, Copy, Debug)]
+struct Period {
+    pos: u64,
+    n: u64,
+    phase: f64,
+    step: f64,
+    start_cycles: f64,
+    carrier_step: f64,
+}
+
+/// Walks a replica's segments period by period (as a tracking channel counts them), over the periods
+/// inside the samples first_sample..stream_end.
+struct Cursor<'a> {
+    segments: &'a [ReplicaSegment],
+    end_sample: u64,
+    fs_hz: f64,
+    first_sample: u64,
+    stream_end: u64,
+    segment: usize,
+    /// The next period's first sample and code phase in the current segment (None: not yet walked to
+    /// the segment's first code epoch).
+    at: Option<(u64, f64)>,
+}
+
+impl<'a> Cursor<'a> {
+    fn new(segments: &'a [ReplicaSegment], end_sample: u64, fs_hz: f64, first_sample: u64, stream_end: u64) -> Self {
+        Cursor { segments, end_sample, fs_hz, first_sample, stream_end, segment: 0, at: None }
+    }
+
+    /// The next period, or None when the segments or the samples end.
+    #[inline(always)]
+    fn peek(&mut self) -> Option<Period> {
+        let length = CA_CODE_LENGTH as f64;
+        loop {
+            let segment = self.segments.get(self.segment)?;
+            let segment_end = self.segments.get(self.segment + 1).map_or(self.end_sample, |next| next.start_sample);
+            let step = segment.code_rate_cps / self.fs_hz;
+            let (mut pos, mut phase) = match self.at {
+                Some(at) => at,
+                None => {
+                    // Walk to the first code epoch at or after the segment start.
+                    let mut phase = segment.code_phase_chips.rem_euclid(length);
+                    let mut pos = segment.start_sample;
+                    if phase >= step {
+                        let n = ((length - phase) / step).ceil() as u64;
+                        pos += n;
+                        phase += n as f64 * step - length;
+                    }
+                    (pos, phase)
+                }
+            };
+            loop {
+                let n = ((length - phase) / step).ceil().max(1.0) as u64;
+                if pos + n > segment_end || pos + n > self.stream_end {
+                    break;
+                }
+                if pos >= self.first_sample {
+                    self.at = Some((pos, phase));
+                    let carrier_step = segment.carrier_freq_hz / self.fs_hz;
+                    let cycles = segment.carrier_cycles + (pos - segment.start_sample) as f64 * carrier_step;
+                    return Some(Period { pos, n, phase, step, start_cycles: fraction(cycles), carrier_step });
+                }
+                pos += n;
+                phase += n as f64 * step - length;
+            }
+            self.segment += 1;
+            self.at = None;
+        }
+    }
+
+    /// Step past `period` (the one `peek` returned).
+    #[inline(always)]
+    fn advance(&mut self, period: &Period) {
+        self.at = Some((period.pos + period.n, period.phase + period.n as f64 * period.step - CA_CODE_LENGTH as f64));
+    }
+}
+
+/// What the comb needs of a PRN's code: the differences of the prompt and noise replicas at the chip
+/// boundaries, and the code's transitions.
 struct ChipTables {
+    /// The chips m = 0..1023 of the prompt replica and of the two noise replicas (the code delayed by
+    /// the noise shifts).
     prompt: Vec<f32>,
     noise_a: Vec<f32>,
     noise_b: Vec<f32>,
-    /// c[m−1] − c[m] and c[m+1] − c[m] (cyclic): 0 or ±2.
-    before: Vec<f32>,
-    after: Vec<f32>,
+    /// The boundaries m in 1..=1022 where the code changes, and whether c[m−1] − c[m] is negative.
+    transitions: Vec<(u32, bool)>,
+    /// At each boundary m = 0..=1023, the offset of the bins of the sign of the later side's weight
+    /// (c[m−1] − c[m]; 0 for +, sides + 1 for −), and of the earlier side's (the opposite sign).
+    later_offsets: Vec<u32>,
+    earlier_offsets: Vec<u32>,
+    /// c[1022] − c[0]: the transition at the start (and, cyclically, the end) of every period.
+    wrap: f32,
 }
 
 impl ChipTables {
     fn new(table: &[f32; TABLE], comb: &CodeComb) -> Self {
         let [shift_a, shift_b] = comb.noise_shifts;
         let at = |m: usize| table[(m + PAD) & MASK];
-        let chips = 0..CA_CODE_LENGTH;
+        let chips = |shift: usize| -> Vec<f32> { (0..CA_CODE_LENGTH).map(|m| at(m + shift)).collect() };
+        let negative = |m: usize| (1..CA_CODE_LENGTH).contains(&m) && at(m - 1) < at(m);
+        let half = comb.steps_per_side as u32 + 1;
         ChipTables {
-            prompt: chips.clone().map(at).collect(),
-            noise_a: chips.clone().map(|m| at(m + shift_a)).collect(),
-            noise_b: chips.clone().map(|m| at(m + shift_b)).collect(),
-            before: chips.clone().map(|m| table[m + PAD - 1] - at(m)).collect(),
-            after: chips.map(|m| table[m + PAD + 1] - at(m)).collect(),
+            prompt: chips(0),
+            noise_a: chips(shift_a),
+            noise_b: chips(shift_b),
+            transitions: (1..CA_CODE_LENGTH).filter(|&m| at(m - 1) != at(m)).map(|m| (m as u32, at(m - 1) < at(m))).collect(),
+            later_offsets: (0..=CA_CODE_LENGTH).map(|m| if negative(m) { half } else { 0 }).collect(),
+            earlier_offsets: (0..=CA_CODE_LENGTH).map(|m| if negative(m) { 0 } else { half }).collect(),
+            wrap: at(CA_CODE_LENGTH - 1) - at(0),
         }
     }
 }
 
-/// Samples per overlapping store when the per-sample replicas are filled chip by chip.
-const FILL: usize = 8;
+/// The parameters of a period's chip geometry (see `PeriodWork::set_geometry`).
+struct Geometry {
+    origin: u32,
+    n: f64,
+    phase: f64,
+    step: f64,
+    inv_step: f64,
+    /// 1 / the comb's step, the comb's span (sides·step) and its last bin (sides − 1).
+    inv_s: f64,
+    span: f64,
+    last_bin: f64,
+    sides: u32,
+}
 
-/// The code geometry of one period, shared by the streams, and the per-stream work buffers.
+/// The outputs of `Geometry::fill_*`, one value per boundary m = 0..=1023.
+struct GeometryOut<'a> {
+    bounds: &'a mut [u32],
+    fractions: &'a mut [f64],
+    later_slots: &'a mut [u32],
+    earlier_slots: &'a mut [u32],
+}
+
+impl Geometry {
+    fn new(origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb) -> Self {
+        let sides = comb.steps_per_side;
+        Geometry {
+            origin: origin as u32,
+            n: n as f64,
+            phase,
+            step,
+            inv_step: 1.0 / step,
+            inv_s: 1.0 / comb.step_chips,
+            span: sides as f64 * comb.step_chips,
+            last_bin: sides.max(1) as f64 - 1.0,
+            sides: sides as u32,
+        }
+    }
+
+    /// Boundary m: chip m covers samples bounds[m]..bounds[m + 1], from the first sample whose code
+    /// phase reaches m (phase is in [0, step), so chip 0 starts at sample 0; increasing in m by
+    /// construction; chip 1023 is the next period's first); its fraction u_m = phase + b_m·step − m;
+    /// the bins of u_m (later side) and of step − u_m (earlier side) with the sign offsets, or the
+    /// scratch slot `sides` where outside the span, with bit 16 set where the next sample is inside too.
+    #[inline(always)]
+    fn fill(&self, offsets: [&[u32]; 2], out: GeometryOut) {
+        let bin = |u: f64, offset: u32| -> u32 {
+            let x = u * self.inv_s;
+            let x = if x < self.last_bin { x } else { self.last_bin };
+            // SAFETY: fractions are ≥ 0 and x is at most last_bin: in range.
+            let bin = unsafe { x.to_int_unchecked::<i32>() } as u32 + offset;
+            let next = ((u + self.step < self.span) as u32) << 16;
+            if u < self.span { bin | next } else { self.sides }
+        };
+        // Two loops, each of which compiles to vector instructions.
+        for (m, (bound, fraction)) in out.bounds.iter_mut().zip(out.fractions.iter_mut()).enumerate() {
+            let chip = m as i32 as f64;
+            let first = ((chip - self.phase) * self.inv_step).ceil().clamp(0.0, self.n);
+            // SAFETY: clamped to [0, n], and n < 2^31 (a code period of samples).
+            *bound = self.origin + unsafe { first.to_int_unchecked::<i32>() } as u32;
+            *fraction = (self.phase + first * self.step - chip).max(0.0);
+        }
+        out.bounds[CA_CODE_LENGTH] = self.origin + self.n as u32;
+        out.fractions[CA_CODE_LENGTH] = (self.phase + self.n * self.step - CA_CODE_LENGTH as f64).max(0.0);
+        if self.sides == 0 {
+            return;
+        }
+        let slots = out.later_slots.iter_mut().zip(out.earlier_slots.iter_mut());
+        for ((later, earlier), (&u, (&later_offset, &earlier_offset))) in slots.zip(out.fractions.iter().zip(offsets[0].iter().zip(offsets[1]))) {
+            *later = bin(u, later_offset);
+            *earlier = bin(self.step - u, earlier_offset);
+        }
+    }
+
+}
+
+/// The code geometry of one period, shared by the streams, and the work buffers of a pair of streams.
 ///
-/// The prompt and the two noise replicas are laid out per sample, each value twice (to line up with
-/// the real and imaginary parts of a complex sample), so that their correlations are plain dot
-/// products with the carrier-wiped samples (`replica::dot3`). A replica delayed by i·s chips differs
-/// from the prompt only on the first samples of a chip m that follows a transition, those with
-/// fraction u < i·s, by (c[m−1] − c[m])·y; so bin j of `later` collects (c[m−1] − c[m])·y for u in
-/// [j·s, (j+1)·s), and the delayed correlations are the prompt plus prefix sums of the bins. Likewise
-/// `earlier` collects (c[m+1] − c[m])·y for 1 − u in [j·s, (j+1)·s) from the last samples of a chip
-/// before a transition.
+/// The prompt and the two noise replicas are constant over each chip, so each correlation is a sum
+/// over the chips of the chip's sums of mixed-down samples (differences of [`PairSums`] prefix sums at
+/// the chip bounds), each turned by the residual carrier at the chip's centre, ρ_m, and weighted by
+/// the chip. A replica delayed by i·s chips differs from the prompt only on the first samples of a
+/// chip m that follows a transition, those with fraction u < i·s, by (c[m−1] − c[m])·ρ_m·y; so bin j
+/// of the later bins collects (c[m−1] − c[m])·ρ_m·y for u in [j·s, (j+1)·s), and the delayed
+/// correlations are the prompt plus prefix sums of the bins. Likewise the earlier bins collect
+/// (c[m] − c[m−1])·ρ_{m−1}·y for 1 − u in [j·s, (j+1)·s) from the last samples of chip m − 1. (A sample
+/// with u < span < 1 is in chip m, so these samples never leave their chip, and each keeps the phasor
+/// of its chip.) The bins are kept by sign of the weight (±2): slots 0..sides for +2 and `sides + 1`..
+/// for −2, for the two streams of the pair side by side.
 #[derive(Default)]
 struct PeriodWork {
-    /// First sample of each chip, and the period's length (1024 entries).
+    /// First sample b_m of each chip m, and the period's end (1024 entries), counted in the samples of
+    /// the pair sums.
     bounds: Vec<u32>,
-    code: Vec<f32>,
-    noise_a: Vec<f32>,
-    noise_b: Vec<f32>,
-    /// (sample, bin, weight) of the samples that enter the later and the earlier bins.
-    later: Vec<(u32, u32, f32)>,
-    earlier: Vec<(u32, u32, f32)>,
-    /// Carrier-wiped samples of the stream being correlated.
-    wiped: Vec<Complex32>,
+    /// u_m = phase + b_m·step − m: the code phase of the first sample of chip m past the chip's start,
+    /// chips, in [0, step).
+    fractions: Vec<f64>,
+    /// The residual carrier's phasor at the centre of each chip, for the two streams of the pair.
+    phasors: Vec<ChipPhasor>,
+    /// The later and earlier bins, 2·(sides + 1) of them.
+    later: Vec<[Complex32; 2]>,
+    earlier: Vec<[Complex32; 2]>,
+    /// The bins of the first later and earlier samples at each boundary (with the offsets of
+    /// `ChipTables`; the scratch slot `sides` where outside the span), each with bit 16 set where the
+    /// next sample is inside the span too.
+    later_slots: Vec<u32>,
+    earlier_slots: Vec<u32>,
+    /// The transitions (chip, negative) whose later or earlier samples go on to the next pass.
+    later_list: Vec<(u32, u32)>,
+    earlier_list: Vec<(u32, u32)>,
 }
 
 impl PeriodWork {
+    /// The geometry of a period of `n` samples from sample `origin` of the pair sums, whose first
+    /// sample has code phase `phase` (chips, in [0, step)) and whose code advances `step` chips a
+    /// sample (below 1): the chip bounds, the fractions, and the bins of the first samples on either
+    /// side of each boundary for `comb`.
     #[inline(always)]
-    fn build(&mut self, n: usize, phase: f64, step: f64, comb: &CodeComb, chips: &ChipTables) {
+    fn set_geometry(&mut self, origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb, chips: &ChipTables) {
+        const BOUNDS: usize = CA_CODE_LENGTH + 1;
+        self.bounds.resize(BOUNDS, 0);
+        self.fractions.resize(BOUNDS, 0.0);
+        self.later_slots.resize(BOUNDS, 0);
+        self.earlier_slots.resize(BOUNDS, 0);
+        let geometry = Geometry::new(origin, n, phase, step, comb);
+        let out = GeometryOut {
+            bounds: &mut self.bounds[..BOUNDS],
+            fractions: &mut self.fractions[..BOUNDS],
+            later_slots: &mut self.later_slots[..BOUNDS],
+            earlier_slots: &mut self.earlier_slots[..BOUNDS],
+        };
+        let offsets = [&chips.later_offsets[..BOUNDS], &chips.earlier_offsets[..BOUNDS]];
+        geometry.fill(offsets, out);
+    }
+
+    /// The residual carrier's phasors at the chip centres of a period from absolute sample `pos` (code
+    /// phase `phase`, code step `step`; replica carrier phase `start_cycles`, step `carrier_step`
+    /// cycles a sample) for two streams mixed down by `mix` cycles a sample (from phase 0 at sample 0):
+    /// ρ_m = exp(−j2π·r(c_m)), r the replica's carrier phase less the mixing phase, c_m the centre of
+    /// chip m, (m + 0.5 − phase)/step samples from pos.
+    #[inline(always)]
+    fn set_phasors(&mut self, pos: u64, phase: f64, step: f64, start_cycles: f64, carrier_step: f64, mix: [f64; 2]) {
+        let residual = mix.map(|mix| carrier_step - mix);
+        let start = [0, 1].map(|s| start_cycles - fraction(pos as f64 * mix[s]) + (0.5 - phase) / step * residual[s]);
+        chip_phasors(start, residual.map(|r| r / step), CA_CODE_LENGTH, &mut self.phasors);
+    }
+
+    /// Fill the later and earlier bins of a pair of streams from its sums (after `set_bounds` and
+    /// `set_phasors`).
+    #[inline(always)]
+    fn fill_bins(&mut self, sums: &PairSums, step: f64, comb: &CodeComb, chips: &ChipTables) {
         let sides = comb.steps_per_side;
-        let s = comb.step_chips;
-        let inv_s = 1.0 / s;
-        let span = sides as f64 * s;
-        let inv_step = 1.0 / step;
-        let last_bin = sides.saturating_sub(1) as u32;
-        for buffer in [&mut self.code, &mut self.noise_a, &mut self.noise_b] {
-            buffer.resize(2 * (n + FILL), 0.0);
-        }
-        // Chip m covers samples bounds[m]..bounds[m + 1]: the first sample whose code phase reaches m
-        // (phase is in [0, step), so chip 0 starts at sample 0). Increasing in m by construction.
-        self.bounds.resize(CA_CODE_LENGTH + 1, 0);
-        self.bounds[0] = 0;
-        for m in 1..CA_CODE_LENGTH {
-            self.bounds[m] = ((((m as f64) - phase) * inv_step).ceil() as u32).min(n as u32);
-        }
-        self.bounds[CA_CODE_LENGTH] = n as u32;
-        let (code, noise_a, noise_b) = (self.code.as_mut_ptr(), self.noise_a.as_mut_ptr(), self.noise_b.as_mut_ptr());
+        let half = sides + 1;
+        let zero = [Complex32::new(0.0, 0.0); 2];
         self.later.clear();
+        self.later.resize(2 * half, zero);
         self.earlier.clear();
-        for m in 0..CA_CODE_LENGTH {
-            let (a, b) = (self.bounds[m] as usize, self.bounds[m + 1] as usize);
-            // Fill chip m's samples FILL at a time; the next chip overwrites the overhang.
-            let (c, na, nb) = (chips.prompt[m], chips.noise_a[m], chips.noise_b[m]);
-            let mut k = a;
-            while k < b {
-                // SAFETY: k < b ≤ n and the buffers hold 2·(n + FILL) values, so 2k + 2·FILL fits.
-                unsafe {
-                    std::ptr::write_unaligned(code.add(2 * k) as *mut [f32; 2 * FILL], [c; 2 * FILL]);
-                    std::ptr::write_unaligned(noise_a.add(2 * k) as *mut [f32; 2 * FILL], [na; 2 * FILL]);
-                    std::ptr::write_unaligned(noise_b.add(2 * k) as *mut [f32; 2 * FILL], [nb; 2 * FILL]);
-                }
-                k += FILL;
-            }
-            if sides == 0 || b == a {
-                continue;
-            }
-            let w = chips.before[m];
-            if w != 0.0 {
-                let mut u = phase + a as f64 * step - m as f64;
-                let mut k = a;
-                while k < b && u < span {
-                    self.later.push((k as u32, ((u * inv_s) as u32).min(last_bin), w));
-                    k += 1;
-                    u += step;
-                }
-            }
-            let w = chips.after[m];
-            if w != 0.0 {
-                let mut v = (m + 1) as f64 - (phase + (b - 1) as f64 * step);
-                let mut k = b;
-                while k > a && v < span {
-                    self.earlier.push(((k - 1) as u32, ((v * inv_s) as u32).min(last_bin), w));
-                    k -= 1;
-                    v += step;
-                }
-            }
-        }
-    }
-
-    /// Append the comb's correlations and the noise correlations of `self.wiped` to `out`.
-    #[inline(always)]
-    fn correlate(&self, comb: &CodeComb, out: &mut PeriodCorrelations) {
-        let n = self.wiped.len();
-        let [prompt, noise_a, noise_b] = dot3(&self.wiped, &self.code[..2 * n], &self.noise_a[..2 * n], &self.noise_b[..2 * n]);
-        let sides = comb.steps_per_side;
-        let zero = Complex32::new(0.0, 0.0);
-        let mut later = vec![zero; sides.max(1)];
-        let mut earlier = vec![zero; sides.max(1)];
-        for &(k, j, w) in &self.later {
-            later[j as usize] += self.wiped[k as usize] * w;
-        }
-        for &(k, j, w) in &self.earlier {
-            earlier[j as usize] += self.wiped[k as usize] * w;
-        }
-        // Offsets −sides·s .. −s (earlier replicas), 0, s .. sides·s (later replicas).
-        let start = out.values.len();
-        out.values.resize(start + comb.len(), zero);
-        let row = &mut out.values[start..];
-        row[sides] = prompt;
-        let (mut up, mut down) = (prompt, prompt);
-        for i in 1..=sides {
-            up += later[i - 1];
-            down += earlier[i - 1];
-            row[sides + i] = up;
-            row[sides - i] = down;
-        }
-        out.noise.push(noise_a);
-        out.noise.push(noise_b);
-    }
-}
-
-/// One period of every stream: the geometry once, then wipe and correlate each stream (compiled for
-/// AVX2 and FMA where the processor has them, chosen at run time).
-#[allow(clippy::too_many_arguments)]
-fn process_period(work: &mut PeriodWork, streams: &[&[Complex32]], range: std::ops::Range<usize>, phase: f64, step: f64,
-                  start_cycles: f64, carrier_step: f64, comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the features the function is compiled for were just detected.
-            unsafe { process_period_avx2(work, streams, range, phase, step, start_cycles, carrier_step, comb, chips, outs) };
+        self.earlier.resize(2 * half, zero);
+        if sides == 0 {
             return;
         }
+        let inv_s = 1.0 / comb.step_chips;
+        let span = sides as f64 * comb.step_chips;
+        let last_bin = (sides - 1) as f64;
+        let n = sums.len();
+        assert!(self.bounds.len() == CA_CODE_LENGTH + 1 && self.fractions.len() == CA_CODE_LENGTH + 1 && step < 1.0 && span < 1.0);
+        assert!(self.phasors.len() == CA_CODE_LENGTH && self.bounds[CA_CODE_LENGTH] as usize <= n);
+        let (later, earlier, phasors) = (&mut self.later[..], &mut self.earlier[..], &self.phasors[..]);
+        // bin += ρ·y for both streams.
+        let add = |bin: &mut [Complex32; 2], rho: &ChipPhasor, y: [Complex32; 2]| rho.add_turned(bin, y);
+        // The bin of a fraction below the span (fractions are ≥ 0, and the index is clamped).
+        let bin = |u: f64| unsafe { (u * inv_s).min(last_bin).to_int_unchecked::<i32>() as usize };
+        let (bounds, fractions) = (&self.bounds[..], &self.fractions[..]);
+        // Boundaries 1..=1022: sample b_m + t of chip m (later side, fraction u_m + t·step) and sample
+        // b_m − 1 − t of chip m − 1 (earlier side, 1 − fraction = step − u_m + t·step), t = 0, 1, ...
+        // while below the span. Pass t = 0 visits every transition (branch-free: an entry outside the
+        // span goes to the scratch slot `sides`) and lists those that go on to t = 1; each later pass
+        // visits only its list.
+        // SAFETY (the unchecked accesses): for m in 1..=1022 and step < 1, the period's samples have
+        // b_0 < b_m < b_1023 ≤ n; a sample whose fraction (or 1 − fraction) is below span < 1 lies
+        // inside its chip, so the later side reads samples up to b_{m+1} − 1 < n and the earlier side
+        // down to b_{m−1} ≥ 0; chips m − 1 and m are < 1023; slots are < 2·half.
+        let (mut later_next, mut earlier_next) = (std::mem::take(&mut self.later_list), std::mem::take(&mut self.earlier_list));
+        later_next.resize(chips.transitions.len(), (0, 0));
+        earlier_next.resize(chips.transitions.len(), (0, 0));
+        let (mut later_count, mut earlier_count) = (0usize, 0usize);
+        assert!(self.later_slots.len() == CA_CODE_LENGTH + 1 && self.earlier_slots.len() == CA_CODE_LENGTH + 1);
+        let (later_slots, earlier_slots) = (&self.later_slots[..], &self.earlier_slots[..]);
+        for &(m, negative) in &chips.transitions {
+            let m = m as usize;
+            let (b, later_slot, earlier_slot) = unsafe { (*bounds.get_unchecked(m) as usize, *later_slots.get_unchecked(m), *earlier_slots.get_unchecked(m)) };
+            unsafe {
+                *later_next.get_unchecked_mut(later_count) = (m as u32, negative as u32);
+                *earlier_next.get_unchecked_mut(earlier_count) = (m as u32, negative as u32);
+            }
+            later_count += (later_slot >> 16) as usize;
+            earlier_count += (earlier_slot >> 16) as usize;
+            let (later_slot, earlier_slot) = ((later_slot & 0xffff) as usize, (earlier_slot & 0xffff) as usize);
+            unsafe {
+                add(later.get_unchecked_mut(later_slot), phasors.get_unchecked(m), sums.sample_unchecked(b));
+                add(earlier.get_unchecked_mut(earlier_slot), phasors.get_unchecked(m - 1), sums.sample_unchecked(b - 1));
+            }
+        }
+        let mut t = 1;
+        while later_count > 0 || earlier_count > 0 {
+            let shift = t as f64 * step;
+            let mut kept = 0;
+            for e in 0..later_count {
+                let (m, negative) = unsafe { *later_next.get_unchecked(e) };
+                let (b, u) = unsafe { (*bounds.get_unchecked(m as usize) as usize, *fractions.get_unchecked(m as usize)) };
+                let up = u + shift;
+                unsafe {
+                    add(later.get_unchecked_mut(bin(up) + negative as usize * half), phasors.get_unchecked(m as usize), sums.sample_unchecked(b + t));
+                    *later_next.get_unchecked_mut(kept) = (m, negative);
+                }
+                kept += (up + step < span) as usize;
+            }
+            later_count = kept;
+            let mut kept = 0;
+            for e in 0..earlier_count {
+                let (m, negative) = unsafe { *earlier_next.get_unchecked(e) };
+                let (b, u) = unsafe { (*bounds.get_unchecked(m as usize) as usize, *fractions.get_unchecked(m as usize)) };
+                let down = step - u + shift;
+                unsafe {
+                    add(earlier.get_unchecked_mut(bin(down) + (negative == 0) as usize * half), phasors.get_unchecked(m as usize - 1),
+                        sums.sample_unchecked(b - 1 - t));
+                    *earlier_next.get_unchecked_mut(kept) = (m, negative);
+                }
+                kept += (down + step < span) as usize;
+            }
+            earlier_count = kept;
+            t += 1;
+        }
+        self.later_list = later_next;
+        self.earlier_list = earlier_next;
+        // The transition c[1022] → c[0]: the first samples of this period (later side) and its last
+        // samples (earlier side).
+        if chips.wrap != 0.0 {
+            let (later_slot, earlier_slot) = if chips.wrap < 0.0 { (half, 0) } else { (0, half) };
+            let (first, end) = (bounds[0] as usize, bounds[CA_CODE_LENGTH] as usize);
+            let mut k = first;
+            let mut up = fractions[0];
+            while up < span && k < end {
+                // SAFETY: k < end ≤ n.
+                add(&mut later[later_slot + bin(up)], &phasors[0], unsafe { sums.sample_unchecked(k) });
+                k += 1;
+                up += step;
+            }
+            let mut k = end;
+            let mut down = step - fractions[CA_CODE_LENGTH];
+            while down < span && k > first {
+                // SAFETY: first ≤ k − 1 < n.
+                add(&mut earlier[earlier_slot + bin(down)], &phasors[CA_CODE_LENGTH - 1], unsafe { sums.sample_unchecked(k - 1) });
+                k -= 1;
+                down += step;
+            }
+        }
     }
-    process_period_portable(work, streams, range, phase, step, start_cycles, carrier_step, comb, chips, outs);
+
+    /// The comb's correlations and the noise correlations of the lanes `lanes` of a pair of streams
+    /// (after `fill_bins`), appended to `outs` (one per lane).
+    #[inline(always)]
+    fn correlate(&self, sums: &PairSums, comb: &CodeComb, chips: &ChipTables, lanes: &[(usize, usize)], outs: &mut [PeriodCorrelations]) {
+        let correlations = sums.chip_dot3(&self.bounds, &self.phasors, [&chips.prompt, &chips.noise_a, &chips.noise_b]);
+        let sides = comb.steps_per_side;
+        let half = sides + 1;
+        for &(lane, i) in lanes {
+            let out = &mut outs[i];
+            let [prompt, noise_a, noise_b] = correlations[lane];
+            // Offsets −sides·s .. −s (earlier replicas), 0, s .. sides·s (later replicas).
+            let start = out.values.len();
+            out.values.resize(start + comb.len(), Complex32::new(0.0, 0.0));
+            let row = &mut out.values[start..];
+            row[sides] = prompt;
+            let (mut up, mut down) = (prompt, prompt);
+            for i in 1..=sides {
+                up += (self.later[i - 1][lane] - self.later[half + i - 1][lane]) * 2.0;
+                down += (self.earlier[i - 1][lane] - self.earlier[half + i - 1][lane]) * 2.0;
+                row[sides + i] = up;
+                row[sides - i] = down;
+            }
+            out.noise.push(noise_a);
+            out.noise.push(noise_b);
+        }
+    }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn process_period_avx2(work: &mut PeriodWork, streams: &[&[Complex32]], range: std::ops::Range<usize>, phase: f64, step: f64,
-                              start_cycles: f64, carrier_step: f64, comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
-    process_period_portable(work, streams, range, phase, step, start_cycles, carrier_step, comb, chips, outs);
-}
-
+/// One period of a job: the geometry once, then for each pair of streams the job reads, the residual
+/// carrier's phasors, the bins and the correlations of the job's streams in the pair.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn process_period_portable(work: &mut PeriodWork, streams: &[&[Complex32]], range: std::ops::Range<usize>, phase: f64, step: f64,
-                  start_cycles: f64, carrier_step: f64, comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
-    work.build(range.len(), phase, step, comb, chips);
-    let mut wiped = std::mem::take(&mut work.wiped);
-    for (samples, out) in streams.iter().zip(outs.iter_mut()) {
-        wipe_carrier(&samples[range.clone()], start_cycles, carrier_step, &mut wiped);
-        work.wiped = wiped;
-        work.correlate(comb, out);
-        wiped = std::mem::take(&mut work.wiped);
+fn process_period(work: &mut PeriodWork, sums: &[PairSums], job_streams: &[usize], base: u64, period: &Period, mixes: &Mixes,
+                  comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
+    work.set_geometry((period.pos - base) as usize, period.n as usize, period.phase, period.step, comb, chips);
+    let mut done = [false; MAX_STREAMS.div_ceil(2)];
+    for &first in job_streams {
+        let pair = first / 2;
+        if std::mem::replace(&mut done[pair], true) {
+            continue;
+        }
+        // (lane, output index) of the job's streams in this pair.
+        let mut lanes = [(0, 0); 2];
+        let mut count = 0;
+        for (i, &s) in job_streams.iter().enumerate() {
+            if s / 2 == pair && count < 2 {
+                lanes[count] = (s - 2 * pair, i);
+                count += 1;
+            }
+        }
+        let mix = mixes.pair_streams(pair).map(|s| mixes.cycles_per_sample[s]);
+        work.set_phasors(period.pos, period.phase, period.step, period.start_cycles, period.carrier_step, mix);
+        work.fill_bins(&sums[pair], period.step, comb, chips);
+        work.correlate(&sums[pair], comb, chips, &lanes[..count], outs);
     }
-    work.wiped = wiped;
 }
+
+/// The most streams one call correlates.
+pub const MAX_STREAMS: usize = 8;

@@ -18,6 +18,7 @@
 //!    delay ([`search::find_peak`] refines it between grid points).
 
 pub mod bank;
+mod pair_sums;
 pub mod search;
 #[cfg(test)]
 mod tests;

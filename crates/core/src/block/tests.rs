@@ -28,28 +28,44 @@ fn replica(doppler_hz: f64, delay_chips: f64) -> ReplicaSegment {
     }
 }
 
+/// The phase (cycles) of the bank's two-stage carrier replica at sample i of a period whose code epoch
+/// is at `epoch` (fractional sample): the IF mixing at the sample plus the residual carrier at the
+/// centre of the sample's chip.
+fn two_stage_cycles(segment: &ReplicaSegment, epoch: f64, i: usize) -> f64 {
+    let step = segment.code_rate_cps / FS;
+    let chip = ((i as f64 - epoch) * step).floor();
+    let centre = epoch + (chip + 0.5) / step;
+    IF * i as f64 / FS + segment.carrier_cycles + (segment.carrier_freq_hz - IF) * centre / FS
+}
+
+/// The correlation of samples `first..first + n` with the code delayed by `delta` chips, mixed down by
+/// the carrier phase `cycles(i)`.
+fn direct_correlation(x: &[Complex32], segment: &ReplicaSegment, epoch: f64, first: usize, n: usize, delta: f64,
+                      cycles: impl Fn(usize) -> f64) -> num_complex::Complex64 {
+    let code = ca_code(7).unwrap();
+    let step = segment.code_rate_cps / FS;
+    let mut direct = num_complex::Complex64::new(0.0, 0.0);
+    for i in first..first + n {
+        let phase = (i as f64 - epoch) * step - delta;
+        let chip = phase.floor().rem_euclid(CA_CODE_LENGTH as f64) as usize;
+        let y = num_complex::Complex64::new(x[i].re as f64, x[i].im as f64) * num_complex::Complex64::from_polar(1.0, -std::f64::consts::TAU * cycles(i));
+        direct += y * code[chip] as f64;
+    }
+    direct
+}
+
 #[test]
 fn comb_equals_direct_correlation_with_delayed_replicas() {
     let x = synthesize(&[satellite(1234.5, 321.37, 45.0, 0.3)], &ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 1.0, seed: 9 }, 0, 20_000).unwrap();
     let segment = ReplicaSegment { start_sample: 0, code_phase_chips: 700.123, code_rate_cps: 1.023e6 * (1.0 + 3e-6), carrier_cycles: 0.25, carrier_freq_hz: IF + 1230.0 };
     let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
-    let out = correlate_periods(&[&x], 0, FS, 7, &[segment], x.len() as u64, &comb).unwrap().remove(0);
+    let out = correlate_periods(&[&x], 0, FS, IF, 7, &[segment], x.len() as u64, &comb).unwrap().remove(0);
     assert_eq!(out.samples.len(), 3, "whole periods in 4 ms that start at the first code epoch");
-    let code = ca_code(7).unwrap();
-    let step = segment.code_rate_cps / FS;
     let offsets = comb.offsets_chips();
     for (k, &epoch) in out.epoch_sample.iter().enumerate() {
-        let first = epoch.ceil() as usize;
-        let n = out.samples[k] as usize;
+        let (first, n) = (epoch.ceil() as usize, out.samples[k] as usize);
         for (o, &delta) in offsets.iter().enumerate() {
-            let mut direct = num_complex::Complex64::new(0.0, 0.0);
-            for i in first..first + n {
-                let cycles = segment.carrier_cycles + segment.carrier_freq_hz * i as f64 / FS;
-                let phase = (i as f64 - epoch) * step - delta;
-                let chip = phase.floor().rem_euclid(CA_CODE_LENGTH as f64) as usize;
-                let y = num_complex::Complex64::new(x[i].re as f64, x[i].im as f64) * num_complex::Complex64::from_polar(1.0, -std::f64::consts::TAU * cycles);
-                direct += y * code[chip] as f64;
-            }
+            let direct = direct_correlation(&x, &segment, epoch, first, n, delta, |i| two_stage_cycles(&segment, epoch, i));
             let fast = out.values[k * comb.len() + o];
             let error = (num_complex::Complex64::new(fast.re as f64, fast.im as f64) - direct).norm();
             // f32 accumulation over 5000 samples of unit variance, and ties at chip boundaries.
@@ -59,12 +75,36 @@ fn comb_equals_direct_correlation_with_delayed_replicas() {
 }
 
 #[test]
+fn the_two_stage_carrier_loses_what_the_residual_turns_within_a_chip() {
+    // A noise-free signal 20 kHz off the IF, correlated at its code delay: the residual carrier, held
+    // at each chip's centre, is off by up to ±π·Δf·T_chip within the chip, so the correlation keeps
+    // |mean exp(jε)| = sinc(Δf·T_chip) of its amplitude, a loss of (π·Δf·T_chip)²/6 (a second-order
+    // effect: the phase errors average out), and its phase.
+    let doppler = 20_000.0;
+    let x = synthesize(&[satellite(doppler, 321.37, 80.0, 0.3)], &ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 0.0, seed: 9 }, 0, 20_000).unwrap();
+    let segment = replica(doppler, 321.37);
+    let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
+    let out = correlate_periods(&[&x], 0, FS, IF, 7, &[segment], x.len() as u64, &comb).unwrap().remove(0);
+    let x_chip = doppler / segment.code_rate_cps;
+    let theory = (std::f64::consts::PI * x_chip).powi(2) / 6.0;
+    for (k, &epoch) in out.epoch_sample.iter().enumerate() {
+        let (first, n) = (epoch.ceil() as usize, out.samples[k] as usize);
+        let exact = direct_correlation(&x, &segment, epoch, first, n, 0.0, |i| segment.carrier_cycles + segment.carrier_freq_hz * i as f64 / FS);
+        let fast = out.values[k * comb.len() + comb.steps_per_side];
+        let fast = num_complex::Complex64::new(fast.re as f64, fast.im as f64);
+        let loss = 1.0 - fast.norm() / exact.norm();
+        assert!((loss - theory).abs() < 0.3 * theory, "period {k}: loss {loss:.3e}, theory {theory:.3e}");
+        assert!((fast / exact).arg().abs() < 1e-3, "period {k}: phase {:.2e} rad", (fast / exact).arg());
+    }
+}
+
+#[test]
 fn noise_shifts_see_no_signal() {
     let shifts = quiet_shifts(7).unwrap();
     assert!(shifts[0] > 100 && shifts[1] < 1000 && shifts[0] != shifts[1]);
     let x = synthesize(&[satellite(500.0, 100.2, 60.0, 0.0)], &ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 0.0, seed: 1 }, 0, 50_000).unwrap();
     let comb = CodeComb::new(7, 0.1, 0.05).unwrap();
-    let out = correlate_periods(&[&x], 0, FS, 7, &[replica(500.0, 100.2)], x.len() as u64, &comb).unwrap().remove(0);
+    let out = correlate_periods(&[&x], 0, FS, IF, 7, &[replica(500.0, 100.2)], x.len() as u64, &comb).unwrap().remove(0);
     for k in 0..out.samples.len() {
         let prompt = out.values[k * comb.len() + comb.steps_per_side].norm_sqr();
         for z in &out.noise[2 * k..2 * k + 2] {
@@ -90,8 +130,8 @@ fn the_grid_maximum_finds_a_known_doppler_and_code_offset() {
     }
     let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
     let segments = [replica(doppler, delay)];
-    let ref_out = correlate_periods(&[&reference], 0, FS, 7, &segments, count as u64, &comb).unwrap().remove(0);
-    let rov_out = correlate_periods(&[&rover], 0, FS, 7, &segments, count as u64, &comb).unwrap().remove(0);
+    let ref_out = correlate_periods(&[&reference], 0, FS, IF, 7, &segments, count as u64, &comb).unwrap().remove(0);
+    let rov_out = correlate_periods(&[&rover], 0, FS, IF, 7, &segments, count as u64, &comb).unwrap().remove(0);
     let periods = 100;
     let wipe: Vec<Complex32> = (0..periods).map(|k| {
         let p = ref_out.values[k * comb.len() + comb.steps_per_side];
@@ -141,9 +181,13 @@ fn timing_of_the_bank() {
         }
         let wipe = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
-        let out = correlate_periods(&[&x], 0, FS, 7, &seg, n as u64, &comb).unwrap().remove(0);
+        let out = correlate_periods(&[&x], 0, FS, IF, 7, &seg, n as u64, &comb).unwrap().remove(0);
         let bank = t.elapsed().as_secs_f64();
-        eprintln!("wipe {:.2} ns/sample, bank {:.2} ns/sample ({} periods)", wipe / n as f64 * 1e9, bank / n as f64 * 1e9, out.samples.len());
+        let t = std::time::Instant::now();
+        correlate_periods(&[&x, &x], 0, FS, IF, 7, &seg, n as u64, &comb).unwrap();
+        let both = t.elapsed().as_secs_f64();
+        eprintln!("wipe {:.2} ns/sample, bank {:.2} ns/sample ({} periods), two streams {:.2} ns/sample of each",
+                  wipe / n as f64 * 1e9, bank / n as f64 * 1e9, out.samples.len(), both / n as f64 * 1e9);
     }
 }
 
@@ -154,10 +198,72 @@ fn streams_processed_together_equal_streams_processed_alone() {
     let b = synthesize(&[satellite(300.0, 12.5, 35.0, 1.0)], &cfg(2), 0, 30_000).unwrap();
     let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
     let seg = [replica(300.0, 12.3)];
-    let both = correlate_periods(&[&a, &b], 0, FS, 7, &seg, 30_000, &comb).unwrap();
-    let alone_b = correlate_periods(&[&b], 0, FS, 7, &seg, 30_000, &comb).unwrap().remove(0);
+    let both = correlate_periods(&[&a, &b], 0, FS, IF, 7, &seg, 30_000, &comb).unwrap();
+    let alone_b = correlate_periods(&[&b], 0, FS, IF, 7, &seg, 30_000, &comb).unwrap().remove(0);
     assert_eq!(both.len(), 2);
     assert_eq!(both[1], alone_b);
     assert_eq!(both[0].epoch_sample, both[1].epoch_sample);
-    assert!(correlate_periods(&[&a, &b[..100]], 0, FS, 7, &seg, 30_000, &comb).is_err());
+    assert!(correlate_periods(&[&a, &b[..100]], 0, FS, IF, 7, &seg, 30_000, &comb).is_err());
+}
+
+#[test]
+fn streams_of_different_ifs_in_one_call_equal_each_stream_alone() {
+    // Two front ends with different IFs on one clock: one job per stream with its own replica and IF.
+    use super::bank::{correlate_jobs, Job};
+    let other_if = IF + 200e3;
+    let a = synthesize(&[satellite(300.0, 12.3, 45.0, 0.0)], &ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 1.0, seed: 1 }, 0, 30_000).unwrap();
+    let b = synthesize(&[satellite(300.0, 12.3, 45.0, 0.0)], &ToneSignalConfig { fs_hz: FS, if_hz: other_if, noise_sigma: 1.0, seed: 2 }, 0, 30_000).unwrap();
+    let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
+    let seg_a = [replica(300.0, 12.3)];
+    let seg_b = [ReplicaSegment { carrier_freq_hz: other_if + 300.0, ..seg_a[0] }];
+    let jobs = [
+        Job { prn: 7, segments: &seg_a, end_sample: 30_000, streams: vec![0], if_hz: IF },
+        Job { prn: 7, segments: &seg_b, end_sample: 30_000, streams: vec![1], if_hz: other_if },
+    ];
+    let together = correlate_jobs(&[&a, &b], 0, FS, &jobs, comb.step_chips, comb.steps_per_side, &[comb.noise_shifts; 2]).unwrap();
+    let alone_a = correlate_periods(&[&a], 0, FS, IF, 7, &seg_a, 30_000, &comb).unwrap().remove(0);
+    let alone_b = correlate_periods(&[&b], 0, FS, other_if, 7, &seg_b, 30_000, &comb).unwrap().remove(0);
+    assert_eq!(together[0][0], alone_a);
+    assert_eq!(together[1][0], alone_b);
+    // Each stream's signal is found at its own IF: at 45 dB-Hz a period's prompt power is 2·31.6 times
+    // the noise correlators' (off by 200 kHz it would be at the noise).
+    for out in [&alone_a, &alone_b] {
+        let periods = out.samples.len() as f32;
+        let prompt: f32 = (0..out.samples.len()).map(|k| out.values[k * comb.len() + comb.steps_per_side].norm_sqr()).sum::<f32>() / periods;
+        let noise: f32 = out.noise.iter().map(|z| z.norm_sqr()).sum::<f32>() / (2.0 * periods);
+        assert!(prompt > 20.0 * noise, "prompt power {prompt}, noise {noise}");
+    }
+    // A stream's IF must be one: two jobs on stream 0 with different IFs are refused.
+    let clash = [Job { streams: vec![0], ..jobs[1].clone() }, jobs[0].clone()];
+    assert!(correlate_jobs(&[&a, &b], 0, FS, &clash, comb.step_chips, comb.steps_per_side, &[comb.noise_shifts; 2]).is_err());
+    // A carrier far from the IF is refused.
+    let far = [ReplicaSegment { carrier_freq_hz: IF + 60e3, ..seg_a[0] }];
+    assert!(correlate_periods(&[&a], 0, FS, IF, 7, &far, 30_000, &comb).is_err());
+}
+
+#[test]
+#[ignore]
+fn timing_of_nine_satellites() {
+    use super::bank::{correlate_jobs, Job};
+    let n: usize = 1_250_000;
+    let cfg = |seed| ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 1.0, seed };
+    let a = synthesize(&[satellite(1234.5, 321.37, 45.0, 0.3)], &cfg(1), 0, n).unwrap();
+    let b = synthesize(&[satellite(1234.5, 321.57, 35.0, 0.3)], &cfg(2), 0, n).unwrap();
+    let prns = [3u8, 4, 7, 10, 11, 14, 19, 22, 23];
+    let segs: Vec<[ReplicaSegment; 1]> = prns.iter().enumerate().map(|(i, _)| [replica(-3000.0 + 700.0 * i as f64, 100.0 * i as f64 + 0.3)]).collect();
+    let combs: Vec<CodeComb> = prns.iter().map(|&p| CodeComb::new(p, 0.24, 0.02).unwrap()).collect();
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        for (k, &prn) in prns.iter().enumerate() {
+            correlate_periods(&[&a, &b], 0, FS, IF, prn, &segs[k], n as u64, &combs[k]).unwrap();
+        }
+        let one_by_one = t.elapsed().as_secs_f64();
+        let jobs: Vec<Job> = prns.iter().enumerate().map(|(k, &prn)| Job { prn, segments: &segs[k], end_sample: n as u64, streams: vec![0, 1], if_hz: IF }).collect();
+        let shifts: Vec<[usize; 2]> = combs.iter().map(|c| c.noise_shifts).collect();
+        let t = std::time::Instant::now();
+        correlate_jobs(&[&a, &b], 0, FS, &jobs, 0.02, 12, &shifts).unwrap();
+        let together = t.elapsed().as_secs_f64();
+        let per = |s: f64| s / (prns.len() * n) as f64 * 1e9;
+        eprintln!("nine satellites, two streams: one by one {:.2} ns, together {:.2} ns per sample and satellite (both streams)", per(one_by_one), per(together));
+    }
 }
