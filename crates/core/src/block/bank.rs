@@ -370,8 +370,10 @@ struct ChipTables {
     noise_b: Vec<f32>,
     /// The boundaries m in 1..=1022 where the code changes, and whether c[m−1] − c[m] is negative.
     transitions: Vec<(u32, bool)>,
-    /// At each boundary m = 0..=1023, the offset of the bins of the sign of the later side's weight
-    /// (c[m−1] − c[m]; 0 for +, sides + 1 for −), and of the earlier side's (the opposite sign).
+    /// The chips of the transitions, as numbers, and at each transition the offset of the bins of the
+    /// sign of the later side's weight (c[m−1] − c[m]; 0 for +, sides + 1 for −) and of the earlier
+    /// side's (the opposite sign).
+    transition_chips: Vec<f64>,
     later_offsets: Vec<u32>,
     earlier_offsets: Vec<u32>,
     /// c[1022] − c[0]: the transition at the start (and, cyclically, the end) of every period.
@@ -383,15 +385,16 @@ impl ChipTables {
         let [shift_a, shift_b] = comb.noise_shifts;
         let at = |m: usize| table[(m + PAD) & MASK];
         let chips = |shift: usize| -> Vec<f32> { (0..CA_CODE_LENGTH).map(|m| at(m + shift)).collect() };
-        let negative = |m: usize| (1..CA_CODE_LENGTH).contains(&m) && at(m - 1) < at(m);
+        let transitions: Vec<(u32, bool)> = (1..CA_CODE_LENGTH).filter(|&m| at(m - 1) != at(m)).map(|m| (m as u32, at(m - 1) < at(m))).collect();
         let half = comb.steps_per_side as u32 + 1;
         ChipTables {
             prompt: chips(0),
             noise_a: chips(shift_a),
             noise_b: chips(shift_b),
-            transitions: (1..CA_CODE_LENGTH).filter(|&m| at(m - 1) != at(m)).map(|m| (m as u32, at(m - 1) < at(m))).collect(),
-            later_offsets: (0..=CA_CODE_LENGTH).map(|m| if negative(m) { half } else { 0 }).collect(),
-            earlier_offsets: (0..=CA_CODE_LENGTH).map(|m| if negative(m) { 0 } else { half }).collect(),
+            transition_chips: transitions.iter().map(|&(m, _)| m as f64).collect(),
+            later_offsets: transitions.iter().map(|&(_, negative)| if negative { half } else { 0 }).collect(),
+            earlier_offsets: transitions.iter().map(|&(_, negative)| if negative { 0 } else { half }).collect(),
+            transitions,
             wrap: at(CA_CODE_LENGTH - 1) - at(0),
         }
     }
@@ -411,10 +414,12 @@ struct Geometry {
     sides: u32,
 }
 
-/// The outputs of `Geometry::fill_*`, one value per boundary m = 0..=1023.
+/// The outputs of `Geometry::fill`: one value per boundary m = 0..=1023 (bounds, fractions) and one per
+/// transition of the code (the rest).
 struct GeometryOut<'a> {
     bounds: &'a mut [u32],
     fractions: &'a mut [f64],
+    transition_bounds: &'a mut [u32],
     later_slots: &'a mut [u32],
     earlier_slots: &'a mut [u32],
 }
@@ -437,11 +442,12 @@ impl Geometry {
 
     /// Boundary m: chip m covers samples bounds[m]..bounds[m + 1], from the first sample whose code
     /// phase reaches m (phase is in [0, step), so chip 0 starts at sample 0; increasing in m by
-    /// construction; chip 1023 is the next period's first); its fraction u_m = phase + b_m·step − m;
-    /// the bins of u_m (later side) and of step − u_m (earlier side) with the sign offsets, or the
-    /// scratch slot `sides` where outside the span, with bit 16 set where the next sample is inside too.
+    /// construction; chip 1023 is the next period's first); its fraction u_m = phase + b_m·step − m.
+    /// At each transition (of chip `transition_chips`, sign offsets `offsets`): its bound, and the bins
+    /// of u_m (later side) and of step − u_m (earlier side) with the sign offsets, or the scratch slot
+    /// `sides` where outside the span, with bit 16 set where the next sample is inside too.
     #[inline(always)]
-    fn fill(&self, offsets: [&[u32]; 2], out: GeometryOut) {
+    fn fill(&self, transition_chips: &[f64], offsets: [&[u32]; 2], out: GeometryOut) {
         let bin = |u: f64, offset: u32| -> u32 {
             let x = u * self.inv_s;
             let x = if x < self.last_bin { x } else { self.last_bin };
@@ -450,13 +456,17 @@ impl Geometry {
             let next = ((u + self.step < self.span) as u32) << 16;
             if u < self.span { bin | next } else { self.sides }
         };
+        // The first sample of chip m and its fraction (the same operations for every boundary and
+        // every transition, so the same values).
+        let first = |chip: f64| ((chip - self.phase) * self.inv_step).ceil().clamp(0.0, self.n);
+        // SAFETY: clamped to [0, n], and n < 2^31 (a code period of samples).
+        let bound = |first: f64| self.origin + unsafe { first.to_int_unchecked::<i32>() } as u32;
+        let fraction = |first: f64, chip: f64| (self.phase + first * self.step - chip).max(0.0);
         // Two loops, each of which compiles to vector instructions.
-        for (m, (bound, fraction)) in out.bounds.iter_mut().zip(out.fractions.iter_mut()).enumerate() {
+        for (m, (b, u)) in out.bounds.iter_mut().zip(out.fractions.iter_mut()).enumerate() {
             let chip = m as i32 as f64;
-            let first = ((chip - self.phase) * self.inv_step).ceil().clamp(0.0, self.n);
-            // SAFETY: clamped to [0, n], and n < 2^31 (a code period of samples).
-            *bound = self.origin + unsafe { first.to_int_unchecked::<i32>() } as u32;
-            *fraction = (self.phase + first * self.step - chip).max(0.0);
+            let f = first(chip);
+            (*b, *u) = (bound(f), fraction(f, chip));
         }
         out.bounds[CA_CODE_LENGTH] = self.origin + self.n as u32;
         out.fractions[CA_CODE_LENGTH] = (self.phase + self.n * self.step - CA_CODE_LENGTH as f64).max(0.0);
@@ -464,7 +474,11 @@ impl Geometry {
             return;
         }
         let slots = out.later_slots.iter_mut().zip(out.earlier_slots.iter_mut());
-        for ((later, earlier), (&u, (&later_offset, &earlier_offset))) in slots.zip(out.fractions.iter().zip(offsets[0].iter().zip(offsets[1]))) {
+        let per_transition = out.transition_bounds.iter_mut().zip(slots);
+        for ((b, (later, earlier)), (&chip, (&later_offset, &earlier_offset))) in per_transition.zip(transition_chips.iter().zip(offsets[0].iter().zip(offsets[1]))) {
+            let f = first(chip);
+            let u = fraction(f, chip);
+            *b = bound(f);
             *later = bin(u, later_offset);
             *earlier = bin(self.step - u, earlier_offset);
         }
@@ -498,9 +512,10 @@ struct PeriodWork {
     /// The later and earlier bins, 2·(sides + 1) of them.
     later: Vec<[Complex32; 2]>,
     earlier: Vec<[Complex32; 2]>,
-    /// The bins of the first later and earlier samples at each boundary (with the offsets of
-    /// `ChipTables`; the scratch slot `sides` where outside the span), each with bit 16 set where the
-    /// next sample is inside the span too.
+    /// At each transition of the code, its bound and the bins of the first later and earlier samples
+    /// (with the offsets of `ChipTables`; the scratch slot `sides` where outside the span), each with
+    /// bit 16 set where the next sample is inside the span too.
+    transition_bounds: Vec<u32>,
     later_slots: Vec<u32>,
     earlier_slots: Vec<u32>,
     /// The transitions (chip, negative) whose later or earlier samples go on to the next pass.
@@ -516,19 +531,22 @@ impl PeriodWork {
     #[inline(always)]
     fn set_geometry(&mut self, origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb, chips: &ChipTables) {
         const BOUNDS: usize = CA_CODE_LENGTH + 1;
+        let transitions = chips.transitions.len();
         self.bounds.resize(BOUNDS, 0);
         self.fractions.resize(BOUNDS, 0.0);
-        self.later_slots.resize(BOUNDS, 0);
-        self.earlier_slots.resize(BOUNDS, 0);
+        self.transition_bounds.resize(transitions, 0);
+        self.later_slots.resize(transitions, 0);
+        self.earlier_slots.resize(transitions, 0);
         let geometry = Geometry::new(origin, n, phase, step, comb);
         let out = GeometryOut {
             bounds: &mut self.bounds[..BOUNDS],
             fractions: &mut self.fractions[..BOUNDS],
-            later_slots: &mut self.later_slots[..BOUNDS],
-            earlier_slots: &mut self.earlier_slots[..BOUNDS],
+            transition_bounds: &mut self.transition_bounds[..transitions],
+            later_slots: &mut self.later_slots[..transitions],
+            earlier_slots: &mut self.earlier_slots[..transitions],
         };
-        let offsets = [&chips.later_offsets[..BOUNDS], &chips.earlier_offsets[..BOUNDS]];
-        geometry.fill(offsets, out);
+        let offsets = [&chips.later_offsets[..transitions], &chips.earlier_offsets[..transitions]];
+        geometry.fill(&chips.transition_chips[..transitions], offsets, out);
     }
 
     /// The residual carrier's phasors at the chip centres of a period from absolute sample `pos` (code
@@ -582,11 +600,14 @@ impl PeriodWork {
         later_next.resize(chips.transitions.len(), (0, 0));
         earlier_next.resize(chips.transitions.len(), (0, 0));
         let (mut later_count, mut earlier_count) = (0usize, 0usize);
-        assert!(self.later_slots.len() == CA_CODE_LENGTH + 1 && self.earlier_slots.len() == CA_CODE_LENGTH + 1);
-        let (later_slots, earlier_slots) = (&self.later_slots[..], &self.earlier_slots[..]);
-        for &(m, negative) in &chips.transitions {
+        let count = chips.transitions.len();
+        let per_transition = (&self.transition_bounds[..count], &self.later_slots[..count], &self.earlier_slots[..count]);
+        for (e, &(m, negative)) in chips.transitions.iter().enumerate() {
             let m = m as usize;
-            let (b, later_slot, earlier_slot) = unsafe { (*bounds.get_unchecked(m) as usize, *later_slots.get_unchecked(m), *earlier_slots.get_unchecked(m)) };
+            // SAFETY: e < count, the length of each.
+            let (b, later_slot, earlier_slot) = unsafe {
+                (*per_transition.0.get_unchecked(e) as usize, *per_transition.1.get_unchecked(e), *per_transition.2.get_unchecked(e))
+            };
             unsafe {
                 *later_next.get_unchecked_mut(later_count) = (m as u32, negative as u32);
                 *earlier_next.get_unchecked_mut(earlier_count) = (m as u32, negative as u32);
