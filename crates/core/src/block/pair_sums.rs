@@ -275,7 +275,7 @@ unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sum
 #[allow(clippy::needless_range_loop)] // j indexes the bounds, the phasors, the codes and the accumulators
 unsafe fn chip_dot3_avx2(sums: &[Complex32], bounds: &[u32], phasors: &[ChipPhasor], x: [&[f32]; 3]) -> [[Complex32; 3]; 2] {
     use std::arch::x86_64::*;
-    const SETS: usize = 4;
+    const SETS: usize = 3;
     let base = sums.as_ptr() as *const f32;
     let chips = bounds.len().saturating_sub(1);
     // The vector at bound b is [R_a[b−2] R_b[b−2] R_a[b−1] R_b[b−1]], whose halves sum to P_a[b], P_b[b]:
@@ -303,7 +303,7 @@ unsafe fn chip_dot3_avx2(sums: &[Complex32], bounds: &[u32], phasors: &[ChipPhas
     }
     let mut out = [[Complex32::new(0.0, 0.0); 3]; 2];
     for t in 0..3 {
-        let total = _mm256_add_ps(_mm256_add_ps(acc[t][0], acc[t][1]), _mm256_add_ps(acc[t][2], acc[t][3]));
+        let total = acc[t].iter().fold(_mm256_setzero_ps(), |sum, &a| _mm256_add_ps(sum, a));
         let mut v = [0f32; 8];
         _mm256_storeu_ps(v.as_mut_ptr(), total);
         out[0][t] = Complex32::new(v[0] + v[4], v[1] + v[5]);
