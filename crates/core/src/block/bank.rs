@@ -170,7 +170,8 @@ pub fn correlate_jobs<T: IqSample>(
             return Ok(outs);
         }
     }
-    run_jobs_portable(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs);
+    // SAFETY: the plain path needs no processor feature.
+    unsafe { run_jobs::<T, false>(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs) };
     Ok(outs)
 }
 
@@ -217,14 +218,19 @@ impl Mixes {
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_jobs_avx2<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
                         mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
-    run_jobs_portable(streams, first_sample, fs_hz, jobs, tables, mixes, outs);
+    // SAFETY: the caller has checked the features this function is compiled for.
+    unsafe { run_jobs::<T, true>(streams, first_sample, fs_hz, jobs, tables, mixes, outs) };
 }
 
-/// The period loop of `correlate_jobs` over validated jobs (compiled twice: for AVX2/FMA and plain).
-/// Each round mixes the samples from the first pending period to the end of the next stretch down
-/// once, and every job correlates its periods that end within them.
+/// The period loop of `correlate_jobs` over validated jobs (compiled twice: inside an AVX2/FMA
+/// function with `AVX2`, plain without). Each round mixes the samples from the first pending period
+/// to the end of the next stretch down once, and every job correlates its periods that end within
+/// them.
+///
+/// # Safety
+/// With `AVX2`, the processor must have AVX2 and FMA.
 #[inline(always)]
-fn run_jobs_portable<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
+unsafe fn run_jobs<T: IqSample, const AVX2: bool>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
                      mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
     let stream_end = first_sample + streams[0].len() as u64;
     let mut cursors: Vec<Cursor> = jobs.iter().map(|job| Cursor::new(job.segments, job.end_sample, fs_hz, first_sample, stream_end)).collect();
@@ -263,7 +269,8 @@ fn run_jobs_portable<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f6
                 if period.pos + period.n > limit {
                     break;
                 }
-                process_period(&mut work, &sums, &jobs[j].streams, base, &period, mixes, comb, chips, &mut outs[j]);
+                // SAFETY: as for this function.
+                unsafe { process_period::<AVX2>(&mut work, &sums, &jobs[j].streams, base, &period, mixes, comb, chips, &mut outs[j]) };
                 for out in outs[j].iter_mut() {
                     out.epoch_sample.push(period.pos as f64 - period.phase / period.step);
                     out.samples.push(period.n as u32);
@@ -561,10 +568,13 @@ impl PeriodWork {
         chip_phasors(start, residual.map(|r| r / step), CA_CODE_LENGTH, &mut self.phasors);
     }
 
-    /// Fill the later and earlier bins of a pair of streams from its sums (after `set_bounds` and
+    /// Fill the later and earlier bins of a pair of streams from its sums (after `set_geometry` and
     /// `set_phasors`).
+    ///
+    /// # Safety
+    /// With `AVX2`, the processor must have AVX2.
     #[inline(always)]
-    fn fill_bins(&mut self, sums: &PairSums, step: f64, comb: &CodeComb, chips: &ChipTables) {
+    unsafe fn fill_bins<const AVX2: bool>(&mut self, sums: &PairSums, step: f64, comb: &CodeComb, chips: &ChipTables) {
         let sides = comb.steps_per_side;
         let half = sides + 1;
         let zero = [Complex32::new(0.0, 0.0); 2];
@@ -615,9 +625,10 @@ impl PeriodWork {
             later_count += (later_slot >> 16) as usize;
             earlier_count += (earlier_slot >> 16) as usize;
             let (later_slot, earlier_slot) = ((later_slot & 0xffff) as usize, (earlier_slot & 0xffff) as usize);
+            // SAFETY: as above; with AVX2 the caller has checked the processor (`run_jobs`).
             unsafe {
-                add(later.get_unchecked_mut(later_slot), phasors.get_unchecked(m), sums.sample_unchecked(b));
-                add(earlier.get_unchecked_mut(earlier_slot), phasors.get_unchecked(m - 1), sums.sample_unchecked(b - 1));
+                let (before, after) = (phasors.get_unchecked(m - 1), phasors.get_unchecked(m));
+                sums.add_edges::<AVX2>(b, before, after, earlier.get_unchecked_mut(earlier_slot), later.get_unchecked_mut(later_slot));
             }
         }
         let mut t = 1;
@@ -706,9 +717,12 @@ impl PeriodWork {
 
 /// One period of a job: the geometry once, then for each pair of streams the job reads, the residual
 /// carrier's phasors, the bins and the correlations of the job's streams in the pair.
+///
+/// # Safety
+/// With `AVX2`, the processor must have AVX2 and FMA.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn process_period(work: &mut PeriodWork, sums: &[PairSums], job_streams: &[usize], base: u64, period: &Period, mixes: &Mixes,
+unsafe fn process_period<const AVX2: bool>(work: &mut PeriodWork, sums: &[PairSums], job_streams: &[usize], base: u64, period: &Period, mixes: &Mixes,
                   comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
     work.set_geometry((period.pos - base) as usize, period.n as usize, period.phase, period.step, comb, chips);
     let mut done = [false; MAX_STREAMS.div_ceil(2)];
@@ -728,10 +742,49 @@ fn process_period(work: &mut PeriodWork, sums: &[PairSums], job_streams: &[usize
         }
         let mix = mixes.pair_streams(pair).map(|s| mixes.cycles_per_sample[s]);
         work.set_phasors(period.pos, period.phase, period.step, period.start_cycles, period.carrier_step, mix);
-        work.fill_bins(&sums[pair], period.step, comb, chips);
+        // SAFETY: as for this function.
+        unsafe { work.fill_bins::<AVX2>(&sums[pair], period.step, comb, chips) };
         work.correlate(&sums[pair], comb, chips, &lanes[..count], outs);
     }
 }
 
 /// The most streams one call correlates.
 pub const MAX_STREAMS: usize = 8;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::tone::{synthesize, ToneSatellite, ToneSignalConfig};
+
+    #[test]
+    fn the_avx2_and_the_plain_period_loops_give_the_same_correlations() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+                eprintln!("no AVX2/FMA on this processor: only the plain period loop runs here");
+                return;
+            }
+            let (fs, if_hz) = (5e6, 0.42e6);
+            let cfg = |seed| ToneSignalConfig { fs_hz: fs, if_hz, noise_sigma: 1.0, seed };
+            let sat = |prn, doppler_hz| ToneSatellite { prn, doppler_hz, code_phase_chips: 321.4, cn0_dbhz: 45.0, carrier_phase_rad: 0.3, with_data: true };
+            let a = synthesize(&[sat(7, 1234.5), sat(12, -2500.0)], &cfg(1), 0, 40_000).unwrap();
+            let b = synthesize(&[sat(7, 1236.5), sat(12, -2501.0)], &cfg(2), 0, 40_000).unwrap();
+            let segment = |doppler_hz: f64, phase: f64| ReplicaSegment { start_sample: 0, code_phase_chips: phase, code_rate_cps: 1.023e6 * (1.0 + doppler_hz / 1575.42e6),
+                                                                    carrier_cycles: 0.1, carrier_freq_hz: if_hz + doppler_hz };
+            let segments = [[segment(1234.5, 700.1)], [segment(-2500.0, 701.3)]];
+            let jobs: Vec<Job> = [7u8, 12].iter().zip(&segments).map(|(&prn, s)| Job { prn, segments: s, end_sample: 40_000, streams: vec![0, 1], if_hz }).collect();
+            let combs: Vec<CodeComb> = jobs.iter().map(|j| CodeComb::new(j.prn, 0.24, 0.02).unwrap()).collect();
+            let tables: Vec<(ChipTables, CodeComb)> = jobs.iter().zip(&combs).map(|(j, c)| (ChipTables::new(&code_table(j.prn).unwrap(), c), c.clone())).collect();
+            let mixes = Mixes { cycles_per_sample: vec![if_hz / fs; 2], used: vec![true; 2] };
+            let empty = || -> Vec<Vec<PeriodCorrelations>> { jobs.iter().map(|_| vec![PeriodCorrelations::default(); 2]).collect() };
+            let (mut plain, mut avx2) = (empty(), empty());
+            // SAFETY: the plain loop needs no feature; AVX2 and FMA were detected above.
+            unsafe {
+                run_jobs::<Complex32, false>(&[&a, &b], 0, fs, &jobs, &tables, &mixes, &mut plain);
+                run_jobs_avx2::<Complex32>(&[&a, &b], 0, fs, &jobs, &tables, &mixes, &mut avx2);
+            }
+            assert!(plain.iter().all(|job| job.iter().all(|out| out.samples.len() == 7)));
+            assert_eq!(plain, avx2);
+        }
+    }
+}

@@ -71,6 +71,27 @@ impl PairSums {
         [*s.add(2 * k + 4) - *s.add(2 * k), *s.add(2 * k + 5) - *s.add(2 * k + 1)]
     }
 
+    /// Add the samples on either side of sample b, turned by the phasors of their chips, to two bins:
+    /// `earlier` += ρ_before·y(b − 1) and `later` += ρ_after·y(b), for both lanes (as two calls of
+    /// `ChipPhasor::add_turned`, which give the same values). AVX2 instructions where `AVX2`, the
+    /// plain code otherwise.
+    ///
+    /// # Safety
+    /// `b` must be in 1..len(); with `AVX2`, the processor must have AVX2.
+    #[inline(always)]
+    pub(crate) unsafe fn add_edges<const AVX2: bool>(&self, b: usize, before: &ChipPhasor, after: &ChipPhasor,
+                                                       earlier: &mut [Complex32; 2], later: &mut [Complex32; 2]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if AVX2 {
+                add_edges_avx2(self.sums.as_ptr() as *const f32, b, before, after, earlier, later);
+                return;
+            }
+        }
+        before.add_turned(earlier, self.sample_unchecked(b - 1));
+        after.add_turned(later, self.sample_unchecked(b));
+    }
+
     /// Σ_m x[m]·ρ_s[m]·(P_s[bounds[m + 1]] − P_s[bounds[m]]) for each of the three chip tables x and
     /// both streams s: the correlations of the two streams with three piecewise-constant codes whose
     /// chips m start at `bounds[m]`, chip m also turned by the phasor `phasors[m][s]`. `[stream][table]`.
@@ -268,6 +289,23 @@ unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sum
             sums[2 * k + 4 + s] = sums[2 * k + s] + streams[s][k].to_complex() * tail[j][2 * half + s];
         }
     }
+}
+
+/// `PairSums::add_edges` in one vector: [y(b − 1) | y(b)] = rows b − 1, b of R less rows b − 3, b − 2,
+/// turned by [ρ_before | ρ_after] with the multiplications and the add-subtract of `add_turned`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn add_edges_avx2(sums: *const f32, b: usize, before: &ChipPhasor, after: &ChipPhasor, earlier: &mut [Complex32; 2],
+                         later: &mut [Complex32; 2]) {
+    use std::arch::x86_64::*;
+    let y = _mm256_sub_ps(_mm256_loadu_ps(sums.add(4 * (b + 1))), _mm256_loadu_ps(sums.add(4 * (b - 1))));
+    let (e0, e1) = (_mm256_loadu_ps(before as *const ChipPhasor as *const f32), _mm256_loadu_ps(after as *const ChipPhasor as *const f32));
+    let (re, im) = (_mm256_permute2f128_ps::<0x20>(e0, e1), _mm256_permute2f128_ps::<0x31>(e0, e1));
+    let z = _mm256_addsub_ps(_mm256_mul_ps(re, y), _mm256_mul_ps(im, _mm256_permute_ps::<0b10_11_00_01>(y)));
+    let (e, l) = (earlier.as_mut_ptr() as *mut f32, later.as_mut_ptr() as *mut f32);
+    _mm_storeu_ps(e, _mm_add_ps(_mm_loadu_ps(e), _mm256_castps256_ps128(z)));
+    _mm_storeu_ps(l, _mm_add_ps(_mm_loadu_ps(l), _mm256_extractf128_ps::<1>(z)));
 }
 
 #[cfg(target_arch = "x86_64")]
