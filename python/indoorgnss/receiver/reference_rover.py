@@ -90,7 +90,7 @@ def rover_observations(blocks: pd.DataFrame, reference_observations: pd.DataFram
     return out[ROVER_COLUMNS].sort_values(["receiver_time_s", "prn"], kind="stable").reset_index(drop=True)
 
 
-EMIT_EVERY_S = 1.0
+EMIT_EVERY_S = 2.0
 """Blocks are estimated once this much new signal is covered (the per-call cost is mostly fixed)."""
 
 
