@@ -248,13 +248,13 @@ def correlate_jobs(buffers, first_sample: int, jobs, fs_hz: float, config: Block
     turns over stretches that stay in the processor's cache): `jobs` holds (replica, first_segment,
     stop_segment, stream indices into `buffers`); one list of PeriodTables (one per listed stream) per job."""
     arguments = []
-    for replica, i, j, _streams in jobs:
+    for replica, i, j, streams in jobs:
         end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
         arguments.append((replica.prn, replica.start_sample[i:j], replica.code_phase_chips[i:j], replica.code_rate_cps[i:j],
-                          replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end, list(_streams), float(replica.if_hz)))
+                          replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end, list(streams), float(replica.if_hz)))
     outs = _core.block_correlate_jobs(list(buffers), first_sample, fs_hz, arguments, config.code_span_chips, config.code_step_chips)
     tables = []
-    for (replica, i, j, _streams), job in zip(jobs, outs):
+    for (replica, i, j, _), job in zip(jobs, outs):
         starts = replica.start_sample[i:j].astype(np.int64)
         epochs = job[0]["epoch_sample"] if job else np.zeros(0)
         segment = i + np.searchsorted(starts, np.ceil(epochs).astype(np.int64), side="right") - 1

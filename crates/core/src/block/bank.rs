@@ -367,8 +367,8 @@ impl<'a> Cursor<'a> {
     }
 }
 
-/// What the comb needs of a PRN's code: the differences of the prompt and noise replicas at the chip
-/// boundaries, and the code's transitions.
+/// What the comb needs of a PRN's code: the chips of the prompt and noise replicas, and the code's
+/// transitions.
 struct ChipTables {
     /// The chips m = 0..1023 of the prompt replica and of the two noise replicas (the code delayed by
     /// the noise shifts).
@@ -407,6 +407,34 @@ impl ChipTables {
     }
 }
 
+/// The bins of a comb of `sides` offsets of `step_chips` a side: a sample whose fraction u (chips past
+/// its chip's start, or before its end) is below the span `sides·step_chips` goes to bin
+/// ⌊u/step_chips⌋, the last bin being sides − 1.
+#[derive(Clone, Copy)]
+struct CombBins {
+    inv_s: f64,
+    span: f64,
+    last_bin: f64,
+    sides: usize,
+}
+
+impl CombBins {
+    fn new(comb: &CodeComb) -> Self {
+        let sides = comb.steps_per_side;
+        CombBins { inv_s: 1.0 / comb.step_chips, span: sides as f64 * comb.step_chips, last_bin: sides.max(1) as f64 - 1.0, sides }
+    }
+
+    /// The bin of a fraction u ≥ 0 below the span (clamped to the last bin, so that any u ≥ 0 gives
+    /// an index in 0..sides).
+    #[inline(always)]
+    fn bin(&self, u: f64) -> usize {
+        let x = u * self.inv_s;
+        let x = if x < self.last_bin { x } else { self.last_bin };
+        // SAFETY: u ≥ 0, and x is at most last_bin: in range.
+        unsafe { x.to_int_unchecked::<i32>() as usize }
+    }
+}
+
 /// The parameters of a period's chip geometry (see `PeriodWork::set_geometry`).
 struct Geometry {
     origin: u32,
@@ -414,11 +442,7 @@ struct Geometry {
     phase: f64,
     step: f64,
     inv_step: f64,
-    /// 1 / the comb's step, the comb's span (sides·step) and its last bin (sides − 1).
-    inv_s: f64,
-    span: f64,
-    last_bin: f64,
-    sides: u32,
+    bins: CombBins,
 }
 
 /// The outputs of `Geometry::fill`: one value per boundary m = 0..=1023 (bounds, fractions) and one per
@@ -433,18 +457,7 @@ struct GeometryOut<'a> {
 
 impl Geometry {
     fn new(origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb) -> Self {
-        let sides = comb.steps_per_side;
-        Geometry {
-            origin: origin as u32,
-            n: n as f64,
-            phase,
-            step,
-            inv_step: 1.0 / step,
-            inv_s: 1.0 / comb.step_chips,
-            span: sides as f64 * comb.step_chips,
-            last_bin: sides.max(1) as f64 - 1.0,
-            sides: sides as u32,
-        }
+        Geometry { origin: origin as u32, n: n as f64, phase, step, inv_step: 1.0 / step, bins: CombBins::new(comb) }
     }
 
     /// Boundary m: chip m covers samples bounds[m]..bounds[m + 1], from the first sample whose code
@@ -455,13 +468,10 @@ impl Geometry {
     /// `sides` where outside the span, with bit 16 set where the next sample is inside too.
     #[inline(always)]
     fn fill(&self, transition_chips: &[f64], offsets: [&[u32]; 2], out: GeometryOut) {
+        let bins = self.bins;
         let bin = |u: f64, offset: u32| -> u32 {
-            let x = u * self.inv_s;
-            let x = if x < self.last_bin { x } else { self.last_bin };
-            // SAFETY: fractions are ≥ 0 and x is at most last_bin: in range.
-            let bin = unsafe { x.to_int_unchecked::<i32>() } as u32 + offset;
-            let next = ((u + self.step < self.span) as u32) << 16;
-            if u < self.span { bin | next } else { self.sides }
+            let next = ((u + self.step < bins.span) as u32) << 16;
+            if u < bins.span { (bins.bin(u) as u32 + offset) | next } else { bins.sides as u32 }
         };
         // The first sample of chip m and its fraction (the same operations for every boundary and
         // every transition, so the same values).
@@ -477,7 +487,7 @@ impl Geometry {
         }
         out.bounds[CA_CODE_LENGTH] = self.origin + self.n as u32;
         out.fractions[CA_CODE_LENGTH] = (self.phase + self.n * self.step - CA_CODE_LENGTH as f64).max(0.0);
-        if self.sides == 0 {
+        if bins.sides == 0 {
             return;
         }
         let slots = out.later_slots.iter_mut().zip(out.earlier_slots.iter_mut());
@@ -585,17 +595,15 @@ impl PeriodWork {
         if sides == 0 {
             return;
         }
-        let inv_s = 1.0 / comb.step_chips;
-        let span = sides as f64 * comb.step_chips;
-        let last_bin = (sides - 1) as f64;
+        let bins = CombBins::new(comb);
+        let span = bins.span;
         let n = sums.len();
         assert!(self.bounds.len() == CA_CODE_LENGTH + 1 && self.fractions.len() == CA_CODE_LENGTH + 1 && step < 1.0 && span < 1.0);
         assert!(self.phasors.len() == CA_CODE_LENGTH && self.bounds[CA_CODE_LENGTH] as usize <= n);
         let (later, earlier, phasors) = (&mut self.later[..], &mut self.earlier[..], &self.phasors[..]);
         // bin += ρ·y for both streams.
         let add = |bin: &mut [Complex32; 2], rho: &ChipPhasor, y: [Complex32; 2]| rho.add_turned(bin, y);
-        // The bin of a fraction below the span (fractions are ≥ 0, and the index is clamped).
-        let bin = |u: f64| unsafe { (u * inv_s).min(last_bin).to_int_unchecked::<i32>() as usize };
+        let bin = |u: f64| bins.bin(u);
         let (bounds, fractions) = (&self.bounds[..], &self.fractions[..]);
         // Boundaries 1..=1022: sample b_m + t of chip m (later side, fraction u_m + t·step) and sample
         // b_m − 1 − t of chip m − 1 (earlier side, 1 − fraction = step − u_m + t·step), t = 0, 1, ...
