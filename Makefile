@@ -8,7 +8,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 
-.PHONY: setup demo test test-rust test-python bench peers clean
+.PHONY: setup demo test test-rust test-python lint bench peers clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,3 +45,10 @@ bench: setup peers
 
 clean:
 	rm -rf target $(VENV) python/indoorgnss/*.so
+
+# Style: ruff (lint and format check) for Python, rustfmt and clippy (warnings are errors) for Rust.
+lint: setup
+	$(VENV)/bin/ruff check python tests benchmarks
+	$(VENV)/bin/ruff format --check python tests benchmarks
+	cargo fmt --all --check
+	cargo clippy --release --workspace --all-targets -- -D warnings

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import time
 
-
 from indoorgnss.analysis.detection_monte_carlo import binomial_interval, run_point
 from indoorgnss.analysis.detection_theory import cell_detection_probability, detection_probability, metric_threshold
 from indoorgnss.receiver.acquisition import AcquisitionSettings
@@ -35,22 +34,35 @@ def main() -> None:
     started = time.perf_counter()
     print(f"Acquisition detection by Monte Carlo, {args.trials} trials a point, 5 MHz, Pfa {args.pfa:g} per search")
     for coherent_ms, noncoherent, halfwidth, grid in CONFIGURATIONS:
-        settings = AcquisitionSettings(coherent_ms=coherent_ms, noncoherent=noncoherent, doppler_halfwidth_hz=halfwidth,
-                                       false_alarm_probability=args.pfa)
-        print(f"\n### {coherent_ms} ms x {noncoherent}, Doppler ±{halfwidth:.0f} Hz in {settings.step_hz:.0f} Hz bins\n")
-        print("| C/N0 dB-Hz | Pd MC (95% CI) | Pd theory | Pd no loss | Pd MC with data bits | Pfa MC (95% CI) | Pfa nominal |")
+        settings = AcquisitionSettings(
+            coherent_ms=coherent_ms,
+            noncoherent=noncoherent,
+            doppler_halfwidth_hz=halfwidth,
+            false_alarm_probability=args.pfa,
+        )
+        print(
+            f"\n### {coherent_ms} ms x {noncoherent}, Doppler ±{halfwidth:.0f} Hz in {settings.step_hz:.0f} Hz bins\n"
+        )
+        print(
+            "| C/N0 dB-Hz | Pd MC (95% CI) | Pd theory | Pd no loss | Pd MC with data bits | Pfa MC (95% CI) | Pfa nominal |"
+        )
         print("|---|---|---|---|---|---|---|")
         for index, cn0 in enumerate(grid):
             point = run_point(cn0, settings, args.trials, fs_hz=FS_HZ, seed=index)
             with_data = run_point(cn0, settings, args.trials, fs_hz=FS_HZ, seed=1000 + index, with_data=True)
-            theory = detection_probability(cn0, coherent_ms, noncoherent, args.pfa, point.cells, FS_HZ, settings.step_hz)
+            theory = detection_probability(
+                cn0, coherent_ms, noncoherent, args.pfa, point.cells, FS_HZ, settings.step_hz
+            )
             threshold = metric_threshold(args.pfa, point.cells, noncoherent)
             no_loss = float(cell_detection_probability(cn0, coherent_ms * 1e-3, noncoherent, threshold))
             low, high = binomial_interval(point.detections, point.trials)
             f_low, f_high = binomial_interval(point.false_alarms, point.false_alarm_searches)
-            print(f"| {cn0:.1f} | {point.detection_probability:.3f} ({low:.3f}–{high:.3f}) | {theory:.3f} | {no_loss:.3f} "
-                  f"| {with_data.detection_probability:.3f} | {point.false_alarm_probability:.4f} ({f_low:.4f}–{f_high:.4f}) "
-                  f"| {args.pfa:g} |", flush=True)
+            print(
+                f"| {cn0:.1f} | {point.detection_probability:.3f} ({low:.3f}–{high:.3f}) | {theory:.3f} | {no_loss:.3f} "
+                f"| {with_data.detection_probability:.3f} | {point.false_alarm_probability:.4f} ({f_low:.4f}–{f_high:.4f}) "
+                f"| {args.pfa:g} |",
+                flush=True,
+            )
     print(f"\n{time.perf_counter() - started:.0f} s")
 
 

@@ -86,6 +86,7 @@ class Run:
 
 # --- the recording -------------------------------------------------------------------------------------
 
+
 def simulated_recording(seconds: float, out: Path):
     """The open-sky scenario of `seconds` and its simulation in `out`; a completed simulation of the same
     preset and duration already there is reused (with --out, to rerun the receivers only)."""
@@ -94,13 +95,24 @@ def simulated_recording(seconds: float, out: Path):
     if summary_path.is_file():
         summary = json.loads(summary_path.read_text())
         if summary.get("completed") and summary.get("scenario") == PRESET and summary.get("duration_s") == seconds:
-            names = {"reference": "reference.dat", "rover": "rover.dat", "metadata": "simulation.sdrx",
-                     "navigation": "navigation.rnx", "truth_observations": "truth_observations.csv",
-                     "truth_trajectory": "truth_trajectory.csv", "scenario": "scenario.toml", "summary": "summary.json"}
+            names = {
+                "reference": "reference.dat",
+                "rover": "rover.dat",
+                "metadata": "simulation.sdrx",
+                "navigation": "navigation.rnx",
+                "truth_observations": "truth_observations.csv",
+                "truth_trajectory": "truth_trajectory.csv",
+                "scenario": "scenario.toml",
+                "summary": "summary.json",
+            }
             files = {key: out / name for key, name in names.items()}
             if all(path.is_file() for path in files.values()):
                 print(f"(reusing the simulation in {out})")
-                return scenario, summary, SimulationResult(out, files, seconds, [s["prn"] for s in summary["satellites"]], True)
+                return (
+                    scenario,
+                    summary,
+                    SimulationResult(out, files, seconds, [s["prn"] for s in summary["satellites"]], True),
+                )
     started = time.perf_counter()
     result = simulate(scenario, out)
     print(f"(simulated {seconds:g} s in {time.perf_counter() - started:.0f} s)")
@@ -108,6 +120,7 @@ def simulated_recording(seconds: float, out: Path):
 
 
 # --- indoorgnss ----------------------------------------------------------------------------------------
+
 
 def solved(pvt: pd.DataFrame) -> pd.DataFrame:
     """The epochs of a solve_table result with a position."""
@@ -127,15 +140,21 @@ def run_indoorgnss(result: SimulationResult, gps_week: int, with_nav_file: bool)
     ephemeris = "RINEX nav file" if with_nav_file else "decoded"
     ionosphere = "Klobuchar of the nav file" if run.navigation.ionosphere else "none"
     elevation = SolverConfig(weighting=WeightingConfig(model="elevation"))
-    resolved = solve_table(run.observations, run.navigation, elevation) if not run.observations.empty else pd.DataFrame()
-    return [Run("indoorgnss", ephemeris, ionosphere, "identical (default)", solved(run.pvt), len(run.tracks), wall, cpu),
-            Run("indoorgnss", ephemeris, ionosphere, "elevation", solved(resolved), len(run.tracks), None, None)]
+    resolved = (
+        solve_table(run.observations, run.navigation, elevation) if not run.observations.empty else pd.DataFrame()
+    )
+    return [
+        Run("indoorgnss", ephemeris, ionosphere, "identical (default)", solved(run.pvt), len(run.tracks), wall, cpu),
+        Run("indoorgnss", ephemeris, ionosphere, "elevation", solved(resolved), len(run.tracks), None, None),
+    ]
 
 
 # --- GNSS-SDR ------------------------------------------------------------------------------------------
 
-def gnss_sdr_configuration(samples: Path, fs_hz: float, if_hz: float, channels: int, output: Path,
-                           iono_model: str) -> str:
+
+def gnss_sdr_configuration(
+    samples: Path, fs_hz: float, if_hz: float, channels: int, output: Path, iono_model: str
+) -> str:
     """A GNSS-SDR 0.0.17 configuration receiving `samples` (interleaved int16 I/Q) as indoorgnss does where
     its keys allow: 1 ms x 10 non-coherent acquisition, FLL pull-in, PLL 15 Hz and carrier-aided DLL 2 Hz
     (1-chip early-late spacing) on 20-ms integrations after bit synchronization, single-point RTKLIB PVT
@@ -240,9 +259,16 @@ def read_gpx(path: Path) -> pd.DataFrame:
     for point in ET.parse(path).getroot().iterfind(".//gpx:trkpt", ns):
         utc = dt.datetime.strptime(point.find("gpx:time", ns).text, "%Y-%m-%dT%H:%M:%S.%fZ")
         week, tow = gps_from_utc(utc)
-        rows.append({"gps_week": week, "tow_s": tow, "utc_time": utc.strftime("%H%M%S.%f")[:9],
-                     "lat_deg": float(point.get("lat")), "lon_deg": float(point.get("lon")),
-                     "height_m": float(point.find("gpx:ele", ns).text)})
+        rows.append(
+            {
+                "gps_week": week,
+                "tow_s": tow,
+                "utc_time": utc.strftime("%H%M%S.%f")[:9],
+                "lat_deg": float(point.get("lat")),
+                "lon_deg": float(point.get("lon")),
+                "height_m": float(point.find("gpx:ele", ns).text),
+            }
+        )
     return pd.DataFrame(rows, columns=["gps_week", "tow_s", "utc_time", "lat_deg", "lon_deg", "height_m"])
 
 
@@ -256,8 +282,9 @@ def read_gga_satellites(path: Path) -> dict[str, int]:
     return used
 
 
-def run_gnss_sdr(executable: str, result: SimulationResult, summary: dict, work: Path, timeout_s: float,
-                 iono_model: str) -> Run:
+def run_gnss_sdr(
+    executable: str, result: SimulationResult, summary: dict, work: Path, timeout_s: float, iono_model: str
+) -> Run:
     """GNSS-SDR on the reference stream, its files in work/gnss-sdr-IONO_MODEL; RuntimeError with the
     reason when it fails or yields no fix."""
     output = work / f"gnss-sdr-{iono_model.lower()}"
@@ -265,15 +292,28 @@ def run_gnss_sdr(executable: str, result: SimulationResult, summary: dict, work:
     conf, log = output / "gnss-sdr.conf", output / "gnss-sdr.log"
     for old in output.glob("*.gpx"):
         old.unlink()  # a rerun in the same --out folder must not read the previous track
-    conf.write_text(gnss_sdr_configuration(result.files["reference"].resolve(), summary["fs_hz"], summary["if_hz"],
-                                           len(result.prns), output.resolve(), iono_model))
+    conf.write_text(
+        gnss_sdr_configuration(
+            result.files["reference"].resolve(),
+            summary["fs_hz"],
+            summary["if_hz"],
+            len(result.prns),
+            output.resolve(),
+            iono_model,
+        )
+    )
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall = time.perf_counter()
     try:
         with open(log, "w") as stdout:
             # glog: warnings and errors only (the INFO log is megabytes), into the work folder
-            completed = subprocess.run([executable, f"--config_file={conf}", f"--log_dir={output}", "--minloglevel=1"],
-                                       stdin=subprocess.DEVNULL, stdout=stdout, stderr=subprocess.STDOUT, timeout=timeout_s)
+            completed = subprocess.run(
+                [executable, f"--config_file={conf}", f"--log_dir={output}", "--minloglevel=1"],
+                stdin=subprocess.DEVNULL,
+                stdout=stdout,
+                stderr=subprocess.STDOUT,
+                timeout=timeout_s,
+            )
     except subprocess.TimeoutExpired:
         raise RuntimeError(f"gnss-sdr did not finish within {timeout_s:g} s (log: {log})") from None
     wall = time.perf_counter() - wall
@@ -288,13 +328,27 @@ def run_gnss_sdr(executable: str, result: SimulationResult, summary: dict, work:
     nmea = sorted(output.glob("*.nmea"))
     used = read_gga_satellites(nmea[-1]) if nmea else {}
     fixes["num_sats"] = [used.get(t, np.nan) for t in fixes.utc_time]
-    tracked = len(set(re.findall(r"Tracking of GPS L1 C/A signal started on channel \d+ for satellite GPS PRN (\d+)",
-                                 log.read_text(errors="replace"))))
+    tracked = len(
+        set(
+            re.findall(
+                r"Tracking of GPS L1 C/A signal started on channel \d+ for satellite GPS PRN (\d+)",
+                log.read_text(errors="replace"),
+            )
+        )
+    )
     # With iono_model=Broadcast and no decoded coefficients (subframe 4 page 18 comes every 12.5 min), RTKLIB
     # uses its built-in default Klobuchar coefficients.
     ionosphere = "RTKLIB's default Klobuchar" if iono_model == "Broadcast" else "none"
-    return Run("GNSS-SDR " + gnss_sdr_version(executable), "decoded", ionosphere, "RTKLIB (elevation)",
-               fixes.drop(columns="utc_time"), tracked, wall, cpu)
+    return Run(
+        "GNSS-SDR " + gnss_sdr_version(executable),
+        "decoded",
+        ionosphere,
+        "RTKLIB (elevation)",
+        fixes.drop(columns="utc_time"),
+        tracked,
+        wall,
+        cpu,
+    )
 
 
 def gnss_sdr_version(executable: str) -> str:
@@ -309,11 +363,14 @@ def gnss_sdr_version(executable: str) -> str:
 
 # --- errors and the tables -----------------------------------------------------------------------------
 
+
 def enu_errors(fixes: pd.DataFrame, site) -> np.ndarray:
     """East, north, up error (m) of each fix from the static truth position."""
     lat, lon = math.radians(site.lat_deg), math.radians(site.lon_deg)
     truth = geodetic_to_ecef(lat, lon, site.height_m)
-    ecef = np.array([geodetic_to_ecef(math.radians(r.lat_deg), math.radians(r.lon_deg), r.height_m) for r in fixes.itertuples()])
+    ecef = np.array(
+        [geodetic_to_ecef(math.radians(r.lat_deg), math.radians(r.lon_deg), r.height_m) for r in fixes.itertuples()]
+    )
     return (ecef.reshape(-1, 3) - truth) @ ecef_to_enu_matrix(lat, lon).T
 
 
@@ -323,8 +380,10 @@ def error_cells(enu: np.ndarray) -> str:
         return "– | – | – | –"
     d3 = np.linalg.norm(enu, axis=1)
     horizontal = np.hypot(enu[:, 0], enu[:, 1])
-    return (f"{np.sqrt(np.mean(d3 ** 2)):.2f} | {np.median(d3):.2f} | {np.percentile(d3, 95):.2f} | "
-            f"{np.sqrt(np.mean(horizontal ** 2)):.2f}")
+    return (
+        f"{np.sqrt(np.mean(d3**2)):.2f} | {np.median(d3):.2f} | {np.percentile(d3, 95):.2f} | "
+        f"{np.sqrt(np.mean(horizontal**2)):.2f}"
+    )
 
 
 def epoch_keys(fixes: pd.DataFrame) -> np.ndarray:
@@ -333,42 +392,62 @@ def epoch_keys(fixes: pd.DataFrame) -> np.ndarray:
 
 
 def print_tables(runs: list[Run], site, seconds: float, start_key: int, satellites: int) -> None:
-    print("| receiver | ephemeris | ionosphere | weighting | satellites tracked / used (median) | epochs solved | "
-          "first fix (s of signal) | 3D RMS (m) | 3D median (m) | 3D 95 % (m) | horizontal RMS (m) | wall s | CPU s | "
-          "real-time factor |")
+    print(
+        "| receiver | ephemeris | ionosphere | weighting | satellites tracked / used (median) | epochs solved | "
+        "first fix (s of signal) | 3D RMS (m) | 3D median (m) | 3D 95 % (m) | horizontal RMS (m) | wall s | CPU s | "
+        "real-time factor |"
+    )
     print("|---|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for run in runs:
         keys = epoch_keys(run.fixes)
         first = f"{(keys.min() - start_key) * EPOCH_S:.1f}" if len(keys) else "–"
         used = f"{np.nanmedian(run.fixes.num_sats):.0f}" if run.fixes.num_sats.notna().any() else "–"
-        cost = ("same run, re-solved | | |" if run.wall_s is None else
-                f"{run.wall_s:.1f} | {run.cpu_s:.1f} | **{seconds / run.wall_s:.2f}** |")
-        print(f"| {run.receiver} | {run.ephemeris} | {run.ionosphere} | {run.weighting} | {run.tracked} / {used} | "
-              f"{len(run.fixes)} | {first} | {error_cells(enu_errors(run.fixes, site))} | {cost}")
+        cost = (
+            "same run, re-solved | | |"
+            if run.wall_s is None
+            else f"{run.wall_s:.1f} | {run.cpu_s:.1f} | **{seconds / run.wall_s:.2f}** |"
+        )
+        print(
+            f"| {run.receiver} | {run.ephemeris} | {run.ionosphere} | {run.weighting} | {run.tracked} / {used} | "
+            f"{len(run.fixes)} | {first} | {error_cells(enu_errors(run.fixes, site))} | {cost}"
+        )
     if len(runs) < 2:
         return
     # Same epochs and the same satellites (GNSS-SDR adds satellites as their ephemerides complete), so that
     # the geometry is common and the errors differ by the measurements and the solver only.
-    common = set.intersection(*(set(epoch_keys(run.fixes[run.fixes.num_sats.fillna(satellites) >= satellites]))
-                                for run in runs))
+    common = set.intersection(
+        *(set(epoch_keys(run.fixes[run.fixes.num_sats.fillna(satellites) >= satellites])) for run in runs)
+    )
     print(f"\nOn the {len(common)} epochs every receiver solved with all {satellites} satellites:\n")
-    print("| receiver | ephemeris | ionosphere | weighting | 3D RMS (m) | 3D median (m) | 3D 95 % (m) | horizontal RMS (m) |")
+    print(
+        "| receiver | ephemeris | ionosphere | weighting | 3D RMS (m) | 3D median (m) | 3D 95 % (m) | horizontal RMS (m) |"
+    )
     print("|---|---|---|---|---:|---:|---:|---:|")
     for run in runs:
         keys = epoch_keys(run.fixes)
         fixes = run.fixes[[k in common for k in keys]]
-        print(f"| {run.receiver} | {run.ephemeris} | {run.ionosphere} | {run.weighting} | {error_cells(enu_errors(fixes, site))} |")
+        print(
+            f"| {run.receiver} | {run.ephemeris} | {run.ionosphere} | {run.weighting} | {error_cells(enu_errors(fixes, site))} |"
+        )
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=80.0,
-                        help="seconds of signal to simulate and receive (default 80: GNSS-SDR's first fix comes "
-                             "about 42 s in, when it holds subframes 1-3)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="folder for the simulation, the GNSS-SDR configurations, logs and outputs (kept; a "
-                             "completed simulation of the same duration there is reused); default: a temporary "
-                             "folder, deleted at the end (the simulation takes 40 MB per second of signal)")
+    parser.add_argument(
+        "--seconds",
+        type=float,
+        default=80.0,
+        help="seconds of signal to simulate and receive (default 80: GNSS-SDR's first fix comes "
+        "about 42 s in, when it holds subframes 1-3)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder for the simulation, the GNSS-SDR configurations, logs and outputs (kept; a "
+        "completed simulation of the same duration there is reused); default: a temporary "
+        "folder, deleted at the end (the simulation takes 40 MB per second of signal)",
+    )
     parser.add_argument("--timeout", type=float, default=1800.0, help="seconds after which gnss-sdr is stopped")
     parser.add_argument("--gnss-sdr", default="gnss-sdr", help="the gnss-sdr executable (name on PATH or path)")
     args = parser.parse_args()
@@ -385,8 +464,14 @@ def main() -> int:
         # Rows in groups with the same ionosphere information: none (the fair group: nothing but the signal),
         # then indoorgnss with the nav file's Klobuchar beside GNSS-SDR with RTKLIB's default Klobuchar.
         executable = shutil.which(args.gnss_sdr)
-        missing = None if executable else (f"GNSS-SDR rows missing: `{args.gnss_sdr}` is not installed "
-                                           "(Debian: apt-get install gnss-sdr, or `make peers`)")
+        missing = (
+            None
+            if executable
+            else (
+                f"GNSS-SDR rows missing: `{args.gnss_sdr}` is not installed "
+                "(Debian: apt-get install gnss-sdr, or `make peers`)"
+            )
+        )
         runs = []
         for with_nav_file, iono_model in ((False, "OFF"), (True, "Broadcast")):
             runs.extend(run_indoorgnss(result, summary["gps_week"], with_nav_file))
@@ -397,16 +482,20 @@ def main() -> int:
                     missing = f"GNSS-SDR rows missing: {error}"
         load_after = os.getloadavg()
 
-        print(f"\n{PRESET}, reference antenna: {args.seconds:g} s of signal at {summary['fs_hz'] / 1e6:g} MHz "
-              f"complex int16, IF {summary['if_hz'] / 1e6:g} MHz, {len(result.prns)} satellites "
-              f"(PRN {', '.join(map(str, result.prns))}); errors against the simulated position "
-              f"({site.lat_deg:g}, {site.lon_deg:g}, {site.height_m:g} m), elevation mask {ELEVATION_MASK_DEG:g} deg, "
-              f"10 Hz solutions\n")
+        print(
+            f"\n{PRESET}, reference antenna: {args.seconds:g} s of signal at {summary['fs_hz'] / 1e6:g} MHz "
+            f"complex int16, IF {summary['if_hz'] / 1e6:g} MHz, {len(result.prns)} satellites "
+            f"(PRN {', '.join(map(str, result.prns))}); errors against the simulated position "
+            f"({site.lat_deg:g}, {site.lon_deg:g}, {site.height_m:g} m), elevation mask {ELEVATION_MASK_DEG:g} deg, "
+            f"10 Hz solutions\n"
+        )
         print_tables(runs, site, args.seconds, start_key, len(result.prns))
         if missing:
             print(f"\n{missing}")
-        print(f"\nLoad average (1 min) {load_before[0]:.2f} before and {load_after[0]:.2f} after the receivers, "
-              f"on {os.cpu_count()} cores: wall times move with it.")
+        print(
+            f"\nLoad average (1 min) {load_before[0]:.2f} before and {load_after[0]:.2f} after the receivers, "
+            f"on {os.cpu_count()} cores: wall times move with it."
+        )
         if args.out is not None and executable:
             print(f"GNSS-SDR configurations, logs and outputs: {work}/gnss-sdr-off/, {work}/gnss-sdr-broadcast/")
     return 1 if executable and missing else 0

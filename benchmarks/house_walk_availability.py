@@ -26,7 +26,6 @@ from indoorgnss.sim.presets import preset
 from indoorgnss.sim.scenario import with_overrides
 from indoorgnss.sim.simulate import simulate
 
-
 ACQUISITION = AcquisitionSettings(coherent_ms=4, noncoherent=10)
 """The start-up acquisition of the rover stream (4 ms × 10, outdoors)."""
 
@@ -57,20 +56,27 @@ def availability_table(truth: pd.DataFrame, tracks: dict[int, pd.DataFrame]) -> 
         tracking = pll_at(tracks.get(prn, pd.DataFrame()), epochs["t"].to_numpy())
         lost_cn0 = epochs["cn0_dbhz"].to_numpy()[~tracking]
         ref = reference[(reference.prn == prn) & reference.t.isin(epochs.t)]
-        rows.append({
-            "PRN": prn, "elevation (deg)": round(epochs["elevation_deg"].mean()),
-            "reference C/N0 (dB-Hz)": round(ref["cn0_dbhz"].mean(), 1),
-            "rover C/N0 (dB-Hz)": round(epochs["cn0_dbhz"].mean(), 1),
-            "lose-lock C/N0 average": round(lost_cn0.mean(), 1) if lost_cn0.size else float("nan"),
-            "lose-lock C/N0 95th percentile": round(np.percentile(lost_cn0, 95), 1) if lost_cn0.size else float("nan"),
-            "availability": f"{100 * tracking.mean():.0f}%",
-        })
+        rows.append(
+            {
+                "PRN": prn,
+                "elevation (deg)": round(epochs["elevation_deg"].mean()),
+                "reference C/N0 (dB-Hz)": round(ref["cn0_dbhz"].mean(), 1),
+                "rover C/N0 (dB-Hz)": round(epochs["cn0_dbhz"].mean(), 1),
+                "lose-lock C/N0 average": round(lost_cn0.mean(), 1) if lost_cn0.size else float("nan"),
+                "lose-lock C/N0 95th percentile": round(np.percentile(lost_cn0, 95), 1)
+                if lost_cn0.size
+                else float("nan"),
+                "availability": f"{100 * tracking.mean():.0f}%",
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--preset", default="house-main-floor-walk", help="house-main-floor-walk or house-basement-walk")
+    parser.add_argument(
+        "--preset", default="house-main-floor-walk", help="house-main-floor-walk or house-basement-walk"
+    )
     parser.add_argument("--duration", type=float, default=None, help="shorten the scenario, s")
     args = parser.parse_args()
     scenario = with_overrides(preset(args.preset), duration_s=args.duration)
@@ -86,16 +92,20 @@ def main() -> None:
         print(f"{scenario.name}: the rover never went indoors in {scenario.duration_s:g} s (give a longer --duration)")
         return
     indoors = truth[(truth.antenna == "rover") & (truth.environment != "outdoor")]
-    print(f"{scenario.name}: {scenario.duration_s:g} s simulated ({simulated - started:.0f} s), rover tracked "
-          f"({time.perf_counter() - simulated:.0f} s); indoors {indoors.tow_s.nunique() / scenario.observation_rate_hz:.0f} s; "
-          f"{sum(r.detected for r in found)} satellites acquired at the start\n")
+    print(
+        f"{scenario.name}: {scenario.duration_s:g} s simulated ({simulated - started:.0f} s), rover tracked "
+        f"({time.perf_counter() - simulated:.0f} s); indoors {indoors.tow_s.nunique() / scenario.observation_rate_hz:.0f} s; "
+        f"{sum(r.detected for r in found)} satellites acquired at the start\n"
+    )
     print("| " + " | ".join(table.columns) + " |")
     print("|" + "---|" * len(table.columns))
     for row in table.itertuples(index=False):
         print("| " + " | ".join(str(v) for v in row) + " |")
     lost = table["lose-lock C/N0 average"].dropna()
-    print(f"\nmean rover insertion loss {np.mean(table['reference C/N0 (dB-Hz)'] - table['rover C/N0 (dB-Hz)']):.1f} dB; "
-          f"mean lose-lock C/N0 {lost.mean():.1f} dB-Hz")
+    print(
+        f"\nmean rover insertion loss {np.mean(table['reference C/N0 (dB-Hz)'] - table['rover C/N0 (dB-Hz)']):.1f} dB; "
+        f"mean lose-lock C/N0 {lost.mean():.1f} dB-Hz"
+    )
 
 
 if __name__ == "__main__":

@@ -40,7 +40,6 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from house_walk_availability import pll_at, rover_tracks  # noqa: E402  (the standard receiver's part)
-
 from indoorgnss.io.ifdata import open_if  # noqa: E402
 from indoorgnss.io.rinex_nav import read_rinex_nav  # noqa: E402
 from indoorgnss.receiver.block_processing import BlockConfig  # noqa: E402
@@ -59,12 +58,20 @@ def cached_simulation(duration_s: float | None, work: Path) -> tuple[dict[str, P
     Returns the files, the simulation's wall seconds (0 when reused) and whether it was reused."""
     scenario = with_overrides(preset(PRESET), duration_s=duration_s)
     folder = work / f"{PRESET}-{scenario.duration_s:g}s"
-    names = {"metadata": "simulation.sdrx", "navigation": "navigation.rnx", "truth_observations": "truth_observations.csv"}
+    names = {
+        "metadata": "simulation.sdrx",
+        "navigation": "navigation.rnx",
+        "truth_observations": "truth_observations.csv",
+    }
     files = {key: folder / name for key, name in names.items()}
     summary = folder / "summary.json"
     if summary.exists():
         done = json.loads(summary.read_text())
-        if done.get("completed") and abs(done.get("duration_s", -1) - scenario.duration_s) < 1e-9 and all(p.exists() for p in files.values()):
+        if (
+            done.get("completed")
+            and abs(done.get("duration_s", -1) - scenario.duration_s) < 1e-9
+            and all(p.exists() for p in files.values())
+        ):
             return files, 0.0, True
     started = time.perf_counter()
     result = simulate(scenario, folder)
@@ -87,7 +94,9 @@ def share(hit: np.ndarray, of: np.ndarray) -> str:
     return f"{100 * hit[of].mean():.0f}%" if n else "–"
 
 
-def table_rows(truth: pd.DataFrame, blocks: pd.DataFrame, tracks: dict[int, pd.DataFrame]) -> tuple[list[dict], pd.DataFrame]:
+def table_rows(
+    truth: pd.DataFrame, blocks: pd.DataFrame, tracks: dict[int, pd.DataFrame]
+) -> tuple[list[dict], pd.DataFrame]:
     """Per PRN rows (and the pooled epoch table they come from)."""
     t0 = truth["tow_s"].min()
     rover = truth[truth.antenna == "rover"].assign(t=lambda d: d.tow_s - t0)
@@ -104,27 +113,50 @@ def table_rows(truth: pd.DataFrame, blocks: pd.DataFrame, tracks: dict[int, pd.D
         cn0 = epochs.cn0_dbhz.to_numpy()
         nlos = np.nan_to_num(10 ** (epochs.nlos_cn0_dbhz.to_numpy() / 10), nan=0.0)
         total = 10 * np.log10(10 ** (cn0 / 10) + nlos)
-        pooled.append(pd.DataFrame({"prn": prn, "cn0": cn0, "total": total, "has": has, "hit": hit, "pll": pll, "indoor": indoor, "basement": basement}))
-        rows.append({
-            "PRN": prn, "elevation (deg)": round(epochs.elevation_deg.mean()),
-            "rover C/N0 indoors (dB-Hz)": round(cn0[indoor].mean(), 1) if indoor.any() else float("nan"),
-            "rover C/N0 basement (dB-Hz)": round(cn0[basement].mean(), 1) if basement.any() else float("nan"),
-            "rr blocks whole": share(has, whole), "rr detected whole": share(hit, has),
-            "rr blocks basement": share(has, basement), "rr detected basement": share(hit, has & basement),
-            "standard whole": share(pll, whole), "standard basement": share(pll, basement),
-        })
+        pooled.append(
+            pd.DataFrame(
+                {
+                    "prn": prn,
+                    "cn0": cn0,
+                    "total": total,
+                    "has": has,
+                    "hit": hit,
+                    "pll": pll,
+                    "indoor": indoor,
+                    "basement": basement,
+                }
+            )
+        )
+        rows.append(
+            {
+                "PRN": prn,
+                "elevation (deg)": round(epochs.elevation_deg.mean()),
+                "rover C/N0 indoors (dB-Hz)": round(cn0[indoor].mean(), 1) if indoor.any() else float("nan"),
+                "rover C/N0 basement (dB-Hz)": round(cn0[basement].mean(), 1) if basement.any() else float("nan"),
+                "rr blocks whole": share(has, whole),
+                "rr detected whole": share(hit, has),
+                "rr blocks basement": share(has, basement),
+                "rr detected basement": share(hit, has & basement),
+                "standard whole": share(pll, whole),
+                "standard basement": share(pll, basement),
+            }
+        )
     pooled = pd.concat(pooled, ignore_index=True)
     p = pooled
-    rows.append({
-        "PRN": "all", "elevation (deg)": "",
-        "rover C/N0 indoors (dB-Hz)": round(p.cn0[p.indoor].mean(), 1) if p.indoor.any() else float("nan"),
-        "rover C/N0 basement (dB-Hz)": round(p.cn0[p.basement].mean(), 1) if p.basement.any() else float("nan"),
-        "rr blocks whole": share(p.has.to_numpy(), np.ones(len(p), bool)), "rr detected whole": share(p.hit.to_numpy(), p.has.to_numpy()),
-        "rr blocks basement": share(p.has.to_numpy(), p.basement.to_numpy()),
-        "rr detected basement": share(p.hit.to_numpy(), (p.has & p.basement).to_numpy()),
-        "standard whole": share(p.pll.to_numpy(), np.ones(len(p), bool)),
-        "standard basement": share(p.pll.to_numpy(), p.basement.to_numpy()),
-    })
+    rows.append(
+        {
+            "PRN": "all",
+            "elevation (deg)": "",
+            "rover C/N0 indoors (dB-Hz)": round(p.cn0[p.indoor].mean(), 1) if p.indoor.any() else float("nan"),
+            "rover C/N0 basement (dB-Hz)": round(p.cn0[p.basement].mean(), 1) if p.basement.any() else float("nan"),
+            "rr blocks whole": share(p.has.to_numpy(), np.ones(len(p), bool)),
+            "rr detected whole": share(p.hit.to_numpy(), p.has.to_numpy()),
+            "rr blocks basement": share(p.has.to_numpy(), p.basement.to_numpy()),
+            "rr detected basement": share(p.hit.to_numpy(), (p.has & p.basement).to_numpy()),
+            "standard whole": share(p.pll.to_numpy(), np.ones(len(p), bool)),
+            "standard basement": share(p.pll.to_numpy(), p.basement.to_numpy()),
+        }
+    )
     return rows, pooled
 
 
@@ -145,15 +177,30 @@ def markdown(rows: list[dict]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "indoorgnss-rr-basement",
-                        help="folder that keeps the simulated streams between runs (about 40 MB per s of signal) "
-                             "[default: %(default)s]")
-    parser.add_argument("--duration", type=float, default=None,
-                        help=f"shorten the scenario to this many seconds of signal, s [default: the whole preset, 529 s; --quick: {QUICK_DURATION_S:g} s]")
-    parser.add_argument("--save", action="store_true",
-                        help="also write the rover's blocks (rr_blocks.csv) and the standard receiver's records "
-                             "(standard_tracks.csv: prn, time_s, state, cn0_dbhz) beside the simulation")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_DURATION_S:g} s of signal (to the first basement stop) unless --duration is given")
+    parser.add_argument(
+        "--work",
+        type=Path,
+        default=Path(tempfile.gettempdir()) / "indoorgnss-rr-basement",
+        help="folder that keeps the simulated streams between runs (about 40 MB per s of signal) "
+        "[default: %(default)s]",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help=f"shorten the scenario to this many seconds of signal, s [default: the whole preset, 529 s; --quick: {QUICK_DURATION_S:g} s]",
+    )
+    parser.add_argument(
+        "--save",
+        action="store_true",
+        help="also write the rover's blocks (rr_blocks.csv) and the standard receiver's records "
+        "(standard_tracks.csv: prn, time_s, state, cn0_dbhz) beside the simulation",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"{QUICK_DURATION_S:g} s of signal (to the first basement stop) unless --duration is given",
+    )
     args = parser.parse_args()
     duration = args.duration if args.duration is not None else (QUICK_DURATION_S if args.quick else None)
     args.work.mkdir(parents=True, exist_ok=True)
@@ -178,22 +225,30 @@ def main() -> None:
     rover_truth = truth[truth.antenna == "rover"]
     basement_t = rover_truth[rover_truth.environment == "basement"].tow_s - truth.tow_s.min()
     load = os.getloadavg()
-    print(f"{PRESET}: {rover.duration_s:g} s of signal, {'reused from' if reused else f'simulated in {simulation_s:.0f} s into'} "
-          f"{files['metadata'].parent}; reference-rover run {rr_s:.0f} s ({len(run.replicas)} reference channels, "
-          f"{len(run.blocks)} blocks); standard receiver on the rover {standard_s:.0f} s "
-          f"({sum(r.detected for r in found)} satellites acquired at the start); load average "
-          f"{load[0]:.1f} {load[1]:.1f} {load[2]:.1f}")
+    print(
+        f"{PRESET}: {rover.duration_s:g} s of signal, {'reused from' if reused else f'simulated in {simulation_s:.0f} s into'} "
+        f"{files['metadata'].parent}; reference-rover run {rr_s:.0f} s ({len(run.replicas)} reference channels, "
+        f"{len(run.blocks)} blocks); standard receiver on the rover {standard_s:.0f} s "
+        f"({sum(r.detected for r in found)} satellites acquired at the start); load average "
+        f"{load[0]:.1f} {load[1]:.1f} {load[2]:.1f}"
+    )
     if basement_t.empty:
         print("the rover never reached the basement in this duration (give a longer --duration)")
     else:
-        print(f"in the basement (truth environment): t = {basement_t.min():.1f} to {basement_t.max():.1f} s "
-              f"({basement_t.nunique() / 10:.0f} s)")
-    print(f"T_c {config.coherent_s * 1e3:g} ms, ±{config.doppler_span_hz:g} Hz / {config.doppler_step_hz:g} Hz, "
-          f"±{config.code_span_chips:g} / {config.code_step_chips:g} chip, P_fa {config.false_alarm_probability:g} "
-          f"(threshold {config.threshold():.2f} on E/(N·σ²))\n")
+        print(
+            f"in the basement (truth environment): t = {basement_t.min():.1f} to {basement_t.max():.1f} s "
+            f"({basement_t.nunique() / 10:.0f} s)"
+        )
+    print(
+        f"T_c {config.coherent_s * 1e3:g} ms, ±{config.doppler_span_hz:g} Hz / {config.doppler_step_hz:g} Hz, "
+        f"±{config.code_span_chips:g} / {config.code_step_chips:g} chip, P_fa {config.false_alarm_probability:g} "
+        f"(threshold {config.threshold():.2f} on E/(N·σ²))\n"
+    )
     print(markdown(rows))
     for column, what in (("cn0", "direct path"), ("total", "direct and indoor secondary (NLOS) paths, power sum")):
-        print(f"\nDetection by the rover's truth C/N0 ({what}; all blocks of all PRNs, all epochs for the standard receiver):\n")
+        print(
+            f"\nDetection by the rover's truth C/N0 ({what}; all blocks of all PRNs, all epochs for the standard receiver):\n"
+        )
         print(markdown(binned_rows(pooled, column, config)))
 
 
@@ -207,11 +262,17 @@ def binned_rows(pooled: pd.DataFrame, column: str, config: BlockConfig) -> list[
         everything = (pooled[column] >= lo) & (pooled[column] < hi)
         if not inside.any():
             continue
-        rows.append({"rover truth C/N0 (dB-Hz)": f"{lo:g}–{hi:g}" if np.isfinite(lo) else f"below {hi:g}", "blocks": int(inside.sum()),
-                     "rr detected": f"{100 * p.hit[inside].mean():.1f}%",
-                     "one-cell theory": f"{100 * single_cell_pd(0.5 * (lo + hi), config):.1f}%" if np.isfinite(lo) else "–",
-                     "standard (epochs)": f"{100 * pooled.pll[everything].mean():.1f}%"})
+        rows.append(
+            {
+                "rover truth C/N0 (dB-Hz)": f"{lo:g}–{hi:g}" if np.isfinite(lo) else f"below {hi:g}",
+                "blocks": int(inside.sum()),
+                "rr detected": f"{100 * p.hit[inside].mean():.1f}%",
+                "one-cell theory": f"{100 * single_cell_pd(0.5 * (lo + hi), config):.1f}%" if np.isfinite(lo) else "–",
+                "standard (epochs)": f"{100 * pooled.pll[everything].mean():.1f}%",
+            }
+        )
     return rows
+
 
 if __name__ == "__main__":
     main()

@@ -88,8 +88,15 @@ from scipy import optimize, stats
 
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
-from indoorgnss.receiver.block_processing import (CHIP_M, BlockConfig, correlate_stream, correlate_streams, estimate_blocks,
-                                                  flag_cross_correlation, replica_from_tracking)
+from indoorgnss.receiver.block_processing import (
+    CHIP_M,
+    BlockConfig,
+    correlate_stream,
+    correlate_streams,
+    estimate_blocks,
+    flag_cross_correlation,
+    replica_from_tracking,
+)
 from indoorgnss.receiver.pipeline import run_receiver
 from indoorgnss.receiver.reference_rover import shift_replica_if
 from indoorgnss.sim.presets import preset
@@ -138,20 +145,29 @@ def truth_at(truth: pd.DataFrame, blocks: pd.DataFrame) -> pd.DataFrame:
         # Distance of each other satellite's Doppler difference to the nearest multiple of the 1-kHz code
         # rate: the beat of the strongest C/A cross-correlation line in this PRN's correlations.
         own = np.interp(t, *_series(reference, prn, "doppler_hz"))
-        beats = [np.abs((np.interp(t, *_series(reference, other, "doppler_hz")) - own + 500.0) % 1000.0 - 500.0)
-                 for other in prns if other != prn]
+        beats = [
+            np.abs((np.interp(t, *_series(reference, other, "doppler_hz")) - own + 500.0) % 1000.0 - 500.0)
+            for other in prns
+            if other != prn
+        ]
         beat = np.min(beats, axis=0) if beats else np.full(len(t), np.inf)
         for antenna in ("reference", "rover"):
             mine = truth[(truth.prn == prn) & (truth.antenna == antenna)].sort_values("t")
             for column in ("cn0_dbhz", "doppler_hz", "pseudorange_m"):
                 series[(antenna, column)] = np.interp(t, mine.t, mine[column])
-        out.append(pd.DataFrame({
-            "truth_cn0_dbhz": series[("rover", "cn0_dbhz")],
-            "truth_reference_cn0_dbhz": series[("reference", "cn0_dbhz")],
-            "truth_frr_hz": series[("rover", "doppler_hz")] - series[("reference", "doppler_hz")],
-            "truth_code_chips": (series[("rover", "pseudorange_m")] - series[("reference", "pseudorange_m")]) / CHIP_M,
-            "beat_hz": beat,
-        }, index=rows.index))
+        out.append(
+            pd.DataFrame(
+                {
+                    "truth_cn0_dbhz": series[("rover", "cn0_dbhz")],
+                    "truth_reference_cn0_dbhz": series[("reference", "cn0_dbhz")],
+                    "truth_frr_hz": series[("rover", "doppler_hz")] - series[("reference", "doppler_hz")],
+                    "truth_code_chips": (series[("rover", "pseudorange_m")] - series[("reference", "pseudorange_m")])
+                    / CHIP_M,
+                    "beat_hz": beat,
+                },
+                index=rows.index,
+            )
+        )
     return pd.concat(out)
 
 
@@ -174,10 +190,12 @@ def run_loss(loss_db: float, duration_s: float, seed: int, tc_ms: list[float], f
     comb = configs[tc_ms[0]]  # correlate_stream uses only the code comb and the chunk length
 
     def reader(source):
-        return lambda first, n: np.ascontiguousarray(source.read_samples(first, min(n, count - first)), dtype=np.complex64)
+        return lambda first, n: np.ascontiguousarray(
+            source.read_samples(first, min(n, count - first)), dtype=np.complex64
+        )
 
     tables: dict[float, list[pd.DataFrame]] = {}
-    for prn, frame in run.tracks.items():
+    for _prn, frame in run.tracks.items():
         if len(frame) < 2:
             continue
         replica = replica_from_tracking(frame, fs, reference.if_hz)
@@ -192,8 +210,13 @@ def run_loss(loss_db: float, duration_s: float, seed: int, tc_ms: list[float], f
                 tables.setdefault(tc, []).append(blocks)
     if not tables:
         return pd.DataFrame()
-    blocks = pd.concat([flag_cross_correlation(pd.concat(parts, ignore_index=True), configs[tc]).assign(tc_ms=tc)
-                        for tc, parts in tables.items()], ignore_index=True)
+    blocks = pd.concat(
+        [
+            flag_cross_correlation(pd.concat(parts, ignore_index=True), configs[tc]).assign(tc_ms=tc)
+            for tc, parts in tables.items()
+        ],
+        ignore_index=True,
+    )
     truth = pd.read_csv(result.files["truth_observations"])
     truth["t"] = np.round(truth.tow_s - truth.tow_s.min(), 6)  # the truth starts at the first sample
     blocks = blocks.join(truth_at(truth, blocks))
@@ -202,10 +225,16 @@ def run_loss(loss_db: float, duration_s: float, seed: int, tc_ms: list[float], f
     blocks["code_error_chips"] = blocks.differential_code_chips - blocks.truth_code_chips
     blocks["cn0_error_db"] = blocks.cn0_dbhz - blocks.truth_cn0_dbhz
     blocks["crb_hz"] = crb_hz(blocks.truth_cn0_dbhz, 1e-3 * blocks.tc_ms)
-    blocks["two_antenna_hz"] = two_antenna_hz(blocks.truth_cn0_dbhz, blocks.truth_reference_cn0_dbhz, 1e-3 * blocks.tc_ms)
-    print(f"loss {loss_db:g} dB: simulated {duration_s:g} s in {simulated:.0f} s, processed in "
-          f"{time.perf_counter() - started - simulated:.0f} s; {len(run.tracks)} channels, rover C/N0 "
-          f"{blocks.truth_cn0_dbhz.min():.1f}-{blocks.truth_cn0_dbhz.max():.1f} dB-Hz", file=sys.stderr, flush=True)
+    blocks["two_antenna_hz"] = two_antenna_hz(
+        blocks.truth_cn0_dbhz, blocks.truth_reference_cn0_dbhz, 1e-3 * blocks.tc_ms
+    )
+    print(
+        f"loss {loss_db:g} dB: simulated {duration_s:g} s in {simulated:.0f} s, processed in "
+        f"{time.perf_counter() - started - simulated:.0f} s; {len(run.tracks)} channels, rover C/N0 "
+        f"{blocks.truth_cn0_dbhz.min():.1f}-{blocks.truth_cn0_dbhz.max():.1f} dB-Hz",
+        file=sys.stderr,
+        flush=True,
+    )
     return blocks
 
 
@@ -220,8 +249,22 @@ def markdown(headers: list[str], rows: list[list]) -> str:
 
 
 def accuracy_table(blocks: pd.DataFrame, bin_db: float, min_blocks: int = 10) -> str:
-    headers = ["C/N0 bin (dB-Hz)", "blocks", "det", "bias ± SE (Hz)", "std (Hz)", "Eq 3-7 σ (Hz)", "2-ant σ (Hz)",
-               "ratio ± SE", "ratio 3-7", ">5σ", "x-corr", "ratio w/o x-corr", "code std (chips)", "Ĉ/N0−C/N0 (dB)"]
+    headers = [
+        "C/N0 bin (dB-Hz)",
+        "blocks",
+        "det",
+        "bias ± SE (Hz)",
+        "std (Hz)",
+        "Eq 3-7 σ (Hz)",
+        "2-ant σ (Hz)",
+        "ratio ± SE",
+        "ratio 3-7",
+        ">5σ",
+        "x-corr",
+        "ratio w/o x-corr",
+        "code std (chips)",
+        "Ĉ/N0−C/N0 (dB)",
+    ]
     rows = []
     low = np.floor(blocks.truth_cn0_dbhz / bin_db) * bin_db
     for edge, group in blocks.groupby(low):
@@ -239,12 +282,24 @@ def accuracy_table(blocks: pd.DataFrame, bin_db: float, min_blocks: int = 10) ->
             outliers = int(np.sum(np.abs(error) > OUTLIER_SIGMAS * detected.two_antenna_hz))
             near = detected.cross_correlation_prn != 0
             clean = detected[~near]
-            clean_ratio = (f"{clean.frr_error_hz.std(ddof=1) / math.sqrt(np.mean(clean.two_antenna_hz**2)):.3f}"
-                           if len(clean) >= 2 else "–")
-            row += [f"{error.mean():+.4f} ± {std / math.sqrt(n):.4f}", fmt(std, 4), fmt(sigma_crb, 4), fmt(sigma_two, 4),
-                    f"{ratio:.3f} ± {ratio / math.sqrt(2 * (n - 1)):.3f}", f"{std / sigma_crb:.3f}", outliers,
-                    int(near.sum()), clean_ratio, fmt(detected.code_error_chips.std(ddof=1), 4),
-                    f"{detected.cn0_error_db.mean():+.2f}"]
+            clean_ratio = (
+                f"{clean.frr_error_hz.std(ddof=1) / math.sqrt(np.mean(clean.two_antenna_hz**2)):.3f}"
+                if len(clean) >= 2
+                else "–"
+            )
+            row += [
+                f"{error.mean():+.4f} ± {std / math.sqrt(n):.4f}",
+                fmt(std, 4),
+                fmt(sigma_crb, 4),
+                fmt(sigma_two, 4),
+                f"{ratio:.3f} ± {ratio / math.sqrt(2 * (n - 1)):.3f}",
+                f"{std / sigma_crb:.3f}",
+                outliers,
+                int(near.sum()),
+                clean_ratio,
+                fmt(detected.code_error_chips.std(ddof=1), 4),
+                f"{detected.cn0_error_db.mean():+.2f}",
+            ]
         else:
             row += ["–"] * 11
         rows.append(row)
@@ -279,26 +334,50 @@ def crossing(groups: pd.DataFrame, level: float) -> float:
 
 
 def detection_table(blocks: pd.DataFrame, tc_ms: list[float]) -> str:
-    headers = ["T_c (ms)", "threshold", "C/N0 at det 90 % (dB-Hz)", "theory 90 %", "C/N0 at det 50 %", "theory 50 %",
-               "shift 90 % vs previous T_c (dB)", "10·log10 T_c ratio (dB)"]
+    headers = [
+        "T_c (ms)",
+        "threshold",
+        "C/N0 at det 90 % (dB-Hz)",
+        "theory 90 %",
+        "C/N0 at det 50 %",
+        "theory 50 %",
+        "shift 90 % vs previous T_c (dB)",
+        "10·log10 T_c ratio (dB)",
+    ]
     rows = []
     previous = None
     for tc in tc_ms:
         mine = blocks[blocks.tc_ms == tc]
-        groups = mine.groupby(["loss_db", "prn"]).agg(cn0=("truth_cn0_dbhz", "mean"), rate=("detected", "mean")).reset_index()
+        groups = (
+            mine.groupby(["loss_db", "prn"])
+            .agg(cn0=("truth_cn0_dbhz", "mean"), rate=("detected", "mean"))
+            .reset_index()
+        )
         threshold = config_for(tc).threshold()
         at90, at50 = crossing(groups, 0.9), crossing(groups, 0.5)
         shift = "" if previous is None else fmt(previous[1] - at90, 1)
         ratio = "" if previous is None else fmt(10 * math.log10(tc / previous[0]), 1)
-        rows.append([f"{tc:g}", f"{threshold:.2f}", fmt(at90, 1), fmt(theory_cn0(0.9, tc * 1e-3, threshold), 1),
-                     fmt(at50, 1), fmt(theory_cn0(0.5, tc * 1e-3, threshold), 1), shift, ratio])
+        rows.append(
+            [
+                f"{tc:g}",
+                f"{threshold:.2f}",
+                fmt(at90, 1),
+                fmt(theory_cn0(0.9, tc * 1e-3, threshold), 1),
+                fmt(at50, 1),
+                fmt(theory_cn0(0.5, tc * 1e-3, threshold), 1),
+                shift,
+                ratio,
+            ]
+        )
         previous = (tc, at90)
     return markdown(headers, rows)
 
 
 def report(blocks: pd.DataFrame, losses, seconds: float, tc_ms, bin_db: float, started: float) -> None:
-    print(f"# Reference-rover differential Doppler accuracy ({PRESET}, line of sight, rover losses "
-          f"{', '.join(f'{x:g}' for x in losses)} dB, {seconds:.0f} s each, non-overlapping blocks)\n")
+    print(
+        f"# Reference-rover differential Doppler accuracy ({PRESET}, line of sight, rover losses "
+        f"{', '.join(f'{x:g}' for x in losses)} dB, {seconds:.0f} s each, non-overlapping blocks)\n"
+    )
     for tc in tc_ms:
         mine = blocks[blocks.tc_ms == tc]
         print(f"## T_c = {tc:g} ms ({len(mine)} blocks; statistics over detected blocks; ratio = std / 2-ant σ)\n")
@@ -311,19 +390,44 @@ def report(blocks: pd.DataFrame, losses, seconds: float, tc_ms, bin_db: float, s
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true",
-                        help=f"a short run: losses {' '.join(map(str, QUICK_LOSSES_DB))} dB, 6 s each (1.5-3 min)")
-    parser.add_argument("--seconds", type=float, default=None, help="simulated duration per loss, s (default 20; 6 with --quick)")
-    parser.add_argument("--losses", type=float, nargs="+", default=None,
-                        help=f"rover attenuations extra_loss_db, dB (default {' '.join(map(str, DEFAULT_LOSSES_DB))})")
-    parser.add_argument("--tc", type=float, nargs="+", default=[50.0, 100.0, 200.0],
-                        help="coherent integration times T_c, ms (20 to 500; default 50 100 200)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"a short run: losses {' '.join(map(str, QUICK_LOSSES_DB))} dB, 6 s each (1.5-3 min)",
+    )
+    parser.add_argument(
+        "--seconds", type=float, default=None, help="simulated duration per loss, s (default 20; 6 with --quick)"
+    )
+    parser.add_argument(
+        "--losses",
+        type=float,
+        nargs="+",
+        default=None,
+        help=f"rover attenuations extra_loss_db, dB (default {' '.join(map(str, DEFAULT_LOSSES_DB))})",
+    )
+    parser.add_argument(
+        "--tc",
+        type=float,
+        nargs="+",
+        default=[50.0, 100.0, 200.0],
+        help="coherent integration times T_c, ms (20 to 500; default 50 100 200)",
+    )
     parser.add_argument("--bin-db", type=float, default=2.5, help="width of the C/N0 bins, dB (default 2.5)")
-    parser.add_argument("--seed", type=int, default=1, help="simulator seed of the first loss; loss i uses seed + i (default 1)")
-    parser.add_argument("--out", type=Path, default=None, help="keep each loss's simulation in OUT/loss_<dB> (default: temporary)")
-    parser.add_argument("--blocks-csv", type=Path, default=None, help="write every block with its truth and errors to this CSV")
-    parser.add_argument("--from-csv", type=Path, default=None,
-                        help="print the tables of an earlier run's --blocks-csv file instead of simulating")
+    parser.add_argument(
+        "--seed", type=int, default=1, help="simulator seed of the first loss; loss i uses seed + i (default 1)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="keep each loss's simulation in OUT/loss_<dB> (default: temporary)"
+    )
+    parser.add_argument(
+        "--blocks-csv", type=Path, default=None, help="write every block with its truth and errors to this CSV"
+    )
+    parser.add_argument(
+        "--from-csv",
+        type=Path,
+        default=None,
+        help="print the tables of an earlier run's --blocks-csv file instead of simulating",
+    )
     args = parser.parse_args()
     seconds = args.seconds if args.seconds is not None else (6.0 if args.quick else 20.0)
     losses = args.losses if args.losses is not None else (QUICK_LOSSES_DB if args.quick else DEFAULT_LOSSES_DB)

@@ -51,7 +51,9 @@ def motion_tracks(rng: np.random.Generator, duration_s: float, stream: int) -> l
             amplitude = amplitude_for_cn0(cn0, FS_HZ) * (1.0 + 0.3 * np.sin(2 * np.pi * 3.0 * t) * reflection)
             first_bit = int(np.floor(code[0] / CHIPS_PER_BIT)) - 1
             bits = np.where(rng.random(int(duration_s * 50) + 4) < 0.5, 1, -1).astype(np.int8)
-            paths.append(PathTrack(int(prn), code, carrier, amplitude.astype(np.float32), bits=bits, bits_first_index=first_bit))
+            paths.append(
+                PathTrack(int(prn), code, carrier, amplitude.astype(np.float32), bits=bits, bits_first_index=first_bit)
+            )
     return paths
 
 
@@ -78,7 +80,16 @@ def main(argv: list[str] | None = None) -> int:
     def stream(noise_sigma: float, with_paths: bool) -> None:
         for stream_id, paths in enumerate(antennas):
             for first in range(0, total, piece):
-                synthesize(paths if with_paths else [], FS_HZ, IF_HZ, noise_sigma, 7, stream_id, first, min(piece, total - first))
+                synthesize(
+                    paths if with_paths else [],
+                    FS_HZ,
+                    IF_HZ,
+                    noise_sigma,
+                    7,
+                    stream_id,
+                    first,
+                    min(piece, total - first),
+                )
 
     tone_satellites = [
         TestSatellite(int(p), float(rng.uniform(-4000, 4000)), float(rng.uniform(0, 1023)), 45.0)
@@ -97,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         f"paths engine: {len(antennas[0])} paths, no noise": lambda: stream(0.0, True),
         "paths engine: noise only": lambda: stream(1.0, False),
         f"tone generator (baseline): {SATELLITES} satellites + noise per antenna": tone,
-        "int16 quantization of the engine's output": lambda: [quantize(one_piece, 16, input_rms=1.0) for _ in range(int(duration_s / PIECE_S) * ANTENNAS)],
+        "int16 quantization of the engine's output": lambda: [
+            quantize(one_piece, 16, input_rms=1.0) for _ in range(int(duration_s / PIECE_S) * ANTENNAS)
+        ],
     }
     # Round robin: each repetition times every run once, so that a burst of load on the shared machine
     # does not fall on one run's repetitions only; the best of each run is kept.
@@ -113,7 +126,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{os.cpu_count()} cores.\n"
     )
     baseline = seconds[f"tone generator (baseline): {SATELLITES} satellites + noise per antenna"]
-    print("| run | wall s | real-time factor (signal s / wall s, both antennas) | ns per path-sample | vs tone generator |")
+    print(
+        "| run | wall s | real-time factor (signal s / wall s, both antennas) | ns per path-sample | vs tone generator |"
+    )
     print("|---|---:|---:|---:|---:|")
     for name, value in seconds.items():
         paths = paths_per_antenna if "paths," in name or "paths +" in name else (SATELLITES if "tone" in name else 0)

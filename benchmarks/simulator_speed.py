@@ -38,6 +38,7 @@ def main() -> None:
                 return function(*a, **k)
             finally:
                 spent[name] += time.perf_counter() - started
+
         return wrapper
 
     simulate_module.synthesize = timed("engine", simulate_module.synthesize)
@@ -48,12 +49,17 @@ def main() -> None:
         result = simulate_module.simulate(scenario, folder)
         total = time.perf_counter() - started
     paths = sum(1 for _ in result.prns)
-    print(f"Simulator: {scenario.name}, {len(result.prns)} satellites, 2 antennas, "
-          f"{scenario.front_end.fs_hz / 1e6:g} MHz int16 I/Q, {args.seconds:g} s of signal ({paths} PRNs)\n")
+    print(
+        f"Simulator: {scenario.name}, {len(result.prns)} satellites, 2 antennas, "
+        f"{scenario.front_end.fs_hz / 1e6:g} MHz int16 I/Q, {args.seconds:g} s of signal ({paths} PRNs)\n"
+    )
     print("| part | wall seconds | seconds of signal per second |")
     print("|---|---:|---:|")
-    for name, label in (("tracks", "signal parameters (Python: geometry, channel)"), ("engine", "synthesis (Rust engine)"),
-                        ("quantize", "quantization (Rust)")):
+    for name, label in (
+        ("tracks", "signal parameters (Python: geometry, channel)"),
+        ("engine", "synthesis (Rust engine)"),
+        ("quantize", "quantization (Rust)"),
+    ):
         print(f"| {label} | {spent[name]:.2f} | {args.seconds / spent[name]:.2f} |")
     print(f"| **whole run** (incl. setup and files) | {total:.2f} | **{args.seconds / total:.2f}** |")
 

@@ -34,7 +34,7 @@ def time_tracking(samples, satellites) -> tuple[float, list]:
     started = time.perf_counter()
     for first in range(0, samples.size, block):
         for channel in channels:
-            channel.process(samples[first:first + block], first)
+            channel.process(samples[first : first + block], first)
     return time.perf_counter() - started, channels
 
 

@@ -29,7 +29,7 @@ def test_detection_probability_limits():
     assert np.all(np.diff(pd) >= 0)
     assert pd[0] < 1e-6 and pd[-1] > 0.999999
     threshold = metric_threshold(1e-3, 1000, 1)
-    snr = 10 ** 4.5 * 1e-3
+    snr = 10**4.5 * 1e-3
     marcum = stats.ncx2.sf(2 * threshold, 2, 2 * snr)
     from indoorgnss.analysis.detection_theory import cell_detection_probability
 

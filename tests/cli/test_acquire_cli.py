@@ -50,8 +50,24 @@ def test_acquire_json(int16_file):
 
 def test_acquire_table_prn_list_and_plot(int16_file, tmp_path):
     plot = tmp_path / "acq.png"
-    result = run("acquire", int16_file, "--fs", 5e6, "--if", 0, "--format", "int16-iq", "--prn", "5-7,19",
-                 "--coherent-ms", 2, "--noncoherent", 5, "--plot", plot)
+    result = run(
+        "acquire",
+        int16_file,
+        "--fs",
+        5e6,
+        "--if",
+        0,
+        "--format",
+        "int16-iq",
+        "--prn",
+        "5-7,19",
+        "--coherent-ms",
+        2,
+        "--noncoherent",
+        5,
+        "--plot",
+        plot,
+    )
     assert result.exit_code == 0, result.output
     assert "2 ms x 5" in " ".join(result.output.split())
     rows = [line for line in result.output.splitlines() if "│" in line and "yes" in line]

@@ -10,15 +10,17 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.cli.positioning import position, velocity
+from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
 from indoorgnss.io.observations import observation_table
 from indoorgnss.io.rinex_obs import write_rinex_obs
 from indoorgnss.positioning.weighting import WeightingConfig
 
 TESTS = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("positioning_simulation", TESTS / "positioning" / "positioning_simulation.py")
+_spec = importlib.util.spec_from_file_location(
+    "positioning_simulation", TESTS / "positioning" / "positioning_simulation.py"
+)
 simulation = importlib.util.module_from_spec(_spec)
 sys.modules.setdefault("positioning_simulation", simulation)
 _spec.loader.exec_module(simulation)
@@ -39,14 +41,25 @@ def files(tmp_path_factory):
         sky = simulation.sky(nav, truth, clock_bias_m=CLOCK_M, clock_drift_mps=0.0, tow=tow)
         pr_noise, dop_noise = simulation.noise(rng, WeightingConfig(), sky)
         for i, prn in enumerate(sky.prns):
-            rows.append({"gps_week": simulation.WEEK, "tow_s": tow + CLOCK_M / SPEED_OF_LIGHT_MPS, "prn": prn,
-                         "pseudorange_m": sky.pseudorange_m[i] + pr_noise[i], "doppler_hz": sky.doppler_hz[i] + dop_noise[i],
-                         "carrier_cycles": np.nan, "cn0_dbhz": sky.cn0_dbhz[i], "lock": False})
+            rows.append(
+                {
+                    "gps_week": simulation.WEEK,
+                    "tow_s": tow + CLOCK_M / SPEED_OF_LIGHT_MPS,
+                    "prn": prn,
+                    "pseudorange_m": sky.pseudorange_m[i] + pr_noise[i],
+                    "doppler_hz": sky.doppler_hz[i] + dop_noise[i],
+                    "carrier_cycles": np.nan,
+                    "cn0_dbhz": sky.cn0_dbhz[i],
+                    "lock": False,
+                }
+            )
     obs = folder / "sim.rnx"
     write_rinex_obs(observation_table(pd.DataFrame(rows)), obs)
     truth_csv = folder / "truth.csv"
-    lines = [f"{simulation.WEEK} {simulation.TOW + k:.3f} {np.degrees(simulation.LAT):.10f} {np.degrees(simulation.LON):.10f} {simulation.HEIGHT}"
-             for k in range(-1, 12)]
+    lines = [
+        f"{simulation.WEEK} {simulation.TOW + k:.3f} {np.degrees(simulation.LAT):.10f} {np.degrees(simulation.LON):.10f} {simulation.HEIGHT}"
+        for k in range(-1, 12)
+    ]
     truth_csv.write_text("\n".join(lines) + "\n")  # whitespace separated, no header
     return obs, truth_csv, folder
 
@@ -54,12 +67,38 @@ def files(tmp_path_factory):
 def test_position_with_truth(files):
     obs, truth_csv, folder = files
     out = folder / "pos.csv"
-    result = CliRunner().invoke(position, [str(obs), "--nav", str(NAV_FILE), "--weighting", "elevation", "--cn0-mask", "0",
-                                           "--truth", str(truth_csv), "--out", str(out)])
+    result = CliRunner().invoke(
+        position,
+        [
+            str(obs),
+            "--nav",
+            str(NAV_FILE),
+            "--weighting",
+            "elevation",
+            "--cn0-mask",
+            "0",
+            "--truth",
+            str(truth_csv),
+            "--out",
+            str(out),
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert "10 of 10 epochs solved" in result.output and "availability 100.0 %" in result.output
     table = pd.read_csv(out)
-    for column in ("gps_week", "tow_s", "lat_deg", "lon_deg", "height_m", "ve_mps", "clock_bias_m", "pdop", "hdop", "num_sats", "status"):
+    for column in (
+        "gps_week",
+        "tow_s",
+        "lat_deg",
+        "lon_deg",
+        "height_m",
+        "ve_mps",
+        "clock_bias_m",
+        "pdop",
+        "hdop",
+        "num_sats",
+        "status",
+    ):
         assert column in table.columns
     assert (table.status == "ok").all() and table.ve_mps.isna().all()
     # 3D error of a 5 m, PDOP ~2 solution: well inside 6 sigma
@@ -74,7 +113,7 @@ def test_velocity(files):
     result = CliRunner().invoke(velocity, [str(obs), "--nav", str(NAV_FILE), "--out", str(out)])
     assert result.exit_code == 0, result.output
     table = pd.read_csv(out)
-    speed = np.sqrt(table.ve_mps ** 2 + table.vn_mps ** 2 + table.vu_mps ** 2)
+    speed = np.sqrt(table.ve_mps**2 + table.vn_mps**2 + table.vu_mps**2)
     lam_sigma = 0.19 * 0.2
     assert (speed < 6 * lam_sigma * 4).all()  # static receiver: velocity noise of a few cm/s
     np.testing.assert_allclose(table.clock_drift_mps, 0.0, atol=0.3)
@@ -84,15 +123,17 @@ def test_velocity_with_truth_prints_velocity_errors(files):
     """With --truth the velocity command reports velocity errors in m/s, not position errors in m."""
     obs, truth_csv, folder = files
     out = folder / "vel_truth.csv"
-    result = CliRunner().invoke(velocity, [str(obs), "--nav", str(NAV_FILE), "--cn0-mask", "0", "--truth", str(truth_csv), "--out", str(out)])
+    result = CliRunner().invoke(
+        velocity, [str(obs), "--nav", str(NAV_FILE), "--cn0-mask", "0", "--truth", str(truth_csv), "--out", str(out)]
+    )
     assert result.exit_code == 0, result.output
     assert "m/s" in result.output and "RMS velocity error" in result.output
     assert "availability 100.0 %" in result.output and "(10 epochs compared" in result.output
     table = pd.read_csv(out)
     # static truth: its differenced velocity is zero, so the RMS is that of the solutions' speed
-    speed = np.sqrt(table.ve_mps ** 2 + table.vn_mps ** 2 + table.vu_mps ** 2)
+    speed = np.sqrt(table.ve_mps**2 + table.vn_mps**2 + table.vu_mps**2)
     rms_3d = float(result.output.split("3D ")[1].split(" m/s")[0])
-    assert rms_3d == pytest.approx(np.sqrt(np.mean(speed ** 2)), abs=1e-3)
+    assert rms_3d == pytest.approx(np.sqrt(np.mean(speed**2)), abs=1e-3)
 
 
 def test_user_errors(files, tmp_path):

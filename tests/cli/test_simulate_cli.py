@@ -16,8 +16,15 @@ def run(*args):
 def test_list_presets_names_every_experiment():
     result = run("simulate", "--list-presets")
     assert result.exit_code == 0
-    for name in ["wh-1", "wh-8", "navlab-static", "navlab-walk", "house-main-floor-walk", "house-basement-walk",
-                 "open-sky-static"]:
+    for name in [
+        "wh-1",
+        "wh-8",
+        "navlab-static",
+        "navlab-walk",
+        "house-main-floor-walk",
+        "house-basement-walk",
+        "open-sky-static",
+    ]:
         assert name in result.output
 
 
@@ -25,8 +32,15 @@ def test_preset_run_writes_the_outputs_and_the_scenario_round_trips(tmp_path):
     out = tmp_path / "run"
     result = run("simulate", "--preset", "wh-2", "--duration", "0.2", "--seed", "7", "--out", out)
     assert result.exit_code == 0, result.output
-    for name in ("reference.dat", "rover.dat", "simulation.sdrx", "truth_observations.csv", "truth_trajectory.csv",
-                 "scenario.toml", "summary.json"):
+    for name in (
+        "reference.dat",
+        "rover.dat",
+        "simulation.sdrx",
+        "truth_observations.csv",
+        "truth_trajectory.csv",
+        "scenario.toml",
+        "summary.json",
+    ):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["duration_s"] == 0.2 and summary["completed"]

@@ -8,15 +8,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import shared_file
 from indoorgnss.gnss import lnav
 from indoorgnss.gnss.constants import GPS_PI
 from indoorgnss.gnss.ephemeris import KlobucharCoefficients
 from indoorgnss.gnss.lnav_encode import (
-    SUBFRAME4_PAGE_SV_ID, encode_subframe, navigation_bits, page_number, ura_index,
+    SUBFRAME4_PAGE_SV_ID,
+    encode_subframe,
+    navigation_bits,
+    page_number,
+    ura_index,
 )
 from indoorgnss.gnss.lnav_parity import check_words, decode_words
 from indoorgnss.io.rinex_nav import read_rinex_nav
-from conftest import shared_file
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 WEEK_S = 604800
@@ -25,20 +29,35 @@ PREAMBLE_BITS = [1, 0, 0, 0, 1, 0, 1, 1]
 SC = GPS_PI  # radians per semicircle
 # (decoded key, ephemeris attribute, LSB in the decoded unit, angle that may wrap by 2 pi)
 FIELDS = {
-    1: [("tgd_s", "tgd_s", 2.0 ** -31, False), ("toc_s", "toc_s", 16.0, False),
-        ("af2_sps2", "af2_sps2", 2.0 ** -55, False), ("af1_sps", "af1_sps", 2.0 ** -43, False),
-        ("af0_s", "af0_s", 2.0 ** -31, False)],
-    2: [("crs_m", "crs_m", 2.0 ** -5, False), ("delta_n_radps", "delta_n_radps", 2.0 ** -43 * SC, False),
-        ("m0_rad", "m0_rad", 2.0 ** -31 * SC, True), ("cuc_rad", "cuc_rad", 2.0 ** -29, False),
-        ("e", "e", 2.0 ** -33, False), ("cus_rad", "cus_rad", 2.0 ** -29, False),
-        ("sqrt_a_sqrtm", "sqrt_a_sqrtm", 2.0 ** -19, False), ("toe_s", "toe_s", 16.0, False)],
-    3: [("cic_rad", "cic_rad", 2.0 ** -29, False), ("omega0_rad", "omega0_rad", 2.0 ** -31 * SC, True),
-        ("cis_rad", "cis_rad", 2.0 ** -29, False), ("i0_rad", "i0_rad", 2.0 ** -31 * SC, False),
-        ("crc_m", "crc_m", 2.0 ** -5, False), ("omega_rad", "omega_rad", 2.0 ** -31 * SC, True),
-        ("omega_dot_radps", "omega_dot_radps", 2.0 ** -43 * SC, False),
-        ("idot_radps", "idot_radps", 2.0 ** -43 * SC, False)],
+    1: [
+        ("tgd_s", "tgd_s", 2.0**-31, False),
+        ("toc_s", "toc_s", 16.0, False),
+        ("af2_sps2", "af2_sps2", 2.0**-55, False),
+        ("af1_sps", "af1_sps", 2.0**-43, False),
+        ("af0_s", "af0_s", 2.0**-31, False),
+    ],
+    2: [
+        ("crs_m", "crs_m", 2.0**-5, False),
+        ("delta_n_radps", "delta_n_radps", 2.0**-43 * SC, False),
+        ("m0_rad", "m0_rad", 2.0**-31 * SC, True),
+        ("cuc_rad", "cuc_rad", 2.0**-29, False),
+        ("e", "e", 2.0**-33, False),
+        ("cus_rad", "cus_rad", 2.0**-29, False),
+        ("sqrt_a_sqrtm", "sqrt_a_sqrtm", 2.0**-19, False),
+        ("toe_s", "toe_s", 16.0, False),
+    ],
+    3: [
+        ("cic_rad", "cic_rad", 2.0**-29, False),
+        ("omega0_rad", "omega0_rad", 2.0**-31 * SC, True),
+        ("cis_rad", "cis_rad", 2.0**-29, False),
+        ("i0_rad", "i0_rad", 2.0**-31 * SC, False),
+        ("crc_m", "crc_m", 2.0**-5, False),
+        ("omega_rad", "omega_rad", 2.0**-31 * SC, True),
+        ("omega_dot_radps", "omega_dot_radps", 2.0**-43 * SC, False),
+        ("idot_radps", "idot_radps", 2.0**-43 * SC, False),
+    ],
 }
-KLOBUCHAR_LSB = ((2.0 ** -30, 2.0 ** -27, 2.0 ** -24, 2.0 ** -24), (2.0 ** 11, 2.0 ** 14, 2.0 ** 16, 2.0 ** 16))
+KLOBUCHAR_LSB = ((2.0**-30, 2.0**-27, 2.0**-24, 2.0**-24), (2.0**11, 2.0**14, 2.0**16, 2.0**16))
 
 
 def within_half_lsb(decoded: float, original: float, lsb: float, angle: bool = False) -> bool:
@@ -50,8 +69,9 @@ def within_half_lsb(decoded: float, original: float, lsb: float, angle: bool = F
 
 def assert_fields(sid: int, decoded: dict, eph, week: int) -> None:
     for key, attribute, lsb, angle in FIELDS[sid]:
-        assert within_half_lsb(decoded[key], getattr(eph, attribute), lsb, angle), \
+        assert within_half_lsb(decoded[key], getattr(eph, attribute), lsb, angle), (
             f"PRN {eph.prn} subframe {sid} {key}: {decoded[key]!r} vs {getattr(eph, attribute)!r}"
+        )
     if sid == 1:
         assert decoded["week_mod_1024"] == week % 1024
         assert decoded["ura_index"] == ura_index(eph.ura_m)
@@ -94,14 +114,30 @@ def test_subframes_1_to_3_decode_back(navigation):
             result = assembler.add_words30(eph.prn, words, week)
         assert assembler.parity_failures == 0
         assert result is not None, f"PRN {eph.prn}: no ephemeris assembled"
-        assert (result.prn, result.week, result.toc_week, result.iode, result.iodc) == \
-            (eph.prn, eph.week, eph.toc_week, eph.iode, eph.iodc)
+        assert (result.prn, result.week, result.toc_week, result.iode, result.iodc) == (
+            eph.prn,
+            eph.week,
+            eph.toc_week,
+            eph.iode,
+            eph.iodc,
+        )
         assert result.transmit_tow_s == start  # subframe 1 starts at the frame start
 
 
 def test_ura_index_boundaries():
-    assert [ura_index(x) for x in (0.0, 2.0, 2.4, 2.41, 2.8, 2.82842707634, 4.0, 24.0, 6144.0, 6145.0, math.nan)] == \
-        [0, 0, 0, 1, 1, 1, 2, 6, 14, 15, 15]
+    assert [ura_index(x) for x in (0.0, 2.0, 2.4, 2.41, 2.8, 2.82842707634, 4.0, 24.0, 6144.0, 6145.0, math.nan)] == [
+        0,
+        0,
+        0,
+        1,
+        1,
+        1,
+        2,
+        6,
+        14,
+        15,
+        15,
+    ]
     for index in range(15):  # the decoder's nominal value maps back to its index
         assert ura_index(lnav.ura_metres(index)) == index
 
@@ -111,7 +147,7 @@ def bits_to_words(symbols: np.ndarray) -> list[int]:
     logic = (symbols < 0).astype(int)
     assert set(np.unique(symbols)) <= {-1, 1} and symbols.dtype == np.int8
     assert len(logic) % 30 == 0
-    return [int("".join(map(str, logic[k:k + 30])), 2) for k in range(0, len(logic), 30)]
+    return [int("".join(map(str, logic[k : k + 30])), 2) for k in range(0, len(logic), 30)]
 
 
 def decode_stream(symbols: np.ndarray, first_bit_index: int):
@@ -123,9 +159,9 @@ def decode_stream(symbols: np.ndarray, first_bit_index: int):
     out = []
     d29s = d30s = 0
     for k in range(0, len(words), 10):
-        sub = words[k:k + 10]
+        sub = words[k : k + 10]
         start_s = (first_bit_index + 30 * k) // 50
-        bits = symbols[30 * k:30 * k + 8]
+        bits = symbols[30 * k : 30 * k + 8]
         assert list((bits < 0).astype(int)) == PREAMBLE_BITS, f"no upright preamble at {start_s} s"
         assert (d29s, d30s) == (0, 0)
         assert lnav.check_subframe_parity(sub, d29s, d30s) == [True] * 10
@@ -149,7 +185,9 @@ def test_navigation_bits_one_frame_in_order():
             tow = start_s % WEEK_S
             assert lnav.how_tow_s(data) == (tow + 6) % WEEK_S
             results.append(assembler.add(eph.prn, data, eph.week))
-        decoded = [f(d) for f, (_s, d) in zip((lnav.decode_subframe1, lnav.decode_subframe2, lnav.decode_subframe3), subframes)]
+        decoded = [
+            f(d) for f, (_s, d) in zip((lnav.decode_subframe1, lnav.decode_subframe2, lnav.decode_subframe3), subframes)
+        ]
         for sid in (1, 2, 3):
             assert_fields(sid, decoded[sid - 1], eph, eph.week)
         assert results[2] is not None and results[2].iode == eph.iode
@@ -216,8 +254,9 @@ def test_page_18_carries_klobuchar_and_utc(source, request):
     decoded = lnav.decode_ionosphere(data)
     assert decoded is not None
     expected = iono if iono is not None else KlobucharCoefficients((0.0,) * 4, (0.0,) * 4)
-    for got, want, lsb in zip((*decoded.alpha, *decoded.beta), (*expected.alpha, *expected.beta),
-                              (*KLOBUCHAR_LSB[0], *KLOBUCHAR_LSB[1])):
+    for got, want, lsb in zip(
+        (*decoded.alpha, *decoded.beta), (*expected.alpha, *expected.beta), (*KLOBUCHAR_LSB[0], *KLOBUCHAR_LSB[1])
+    ):
         assert within_half_lsb(got, want, lsb)
     # UTC parameters (Figure 20-1 sheet 8): delta t_LS = 18 s, WN_LSF = 1929 mod 256, DN = 7
     # (the leap second at the end of Saturday 2016-12-31), A0 = A1 = 0, WNt = week mod 256.

@@ -7,8 +7,15 @@ import pytest
 
 from indoorgnss.gnss import lnav
 from indoorgnss.gnss.lnav_parity import (
-    LnavParityError, check_word, check_words, decode_word, decode_words, encode_word, encode_words,
-    parity_bits, solve_t_bits,
+    LnavParityError,
+    check_word,
+    check_words,
+    decode_word,
+    decode_words,
+    encode_word,
+    encode_words,
+    parity_bits,
+    solve_t_bits,
 )
 
 # Table 20-XIV typed in again as text (the "*" terms are the last two bits of the previous word).

@@ -39,8 +39,14 @@ def _compare_with_gnss_lib_py(path: Path) -> tuple[float, float, float]:
             position = np.array([np.ravel(state[f"{a}_sv_m"])[0] for a in "xyz"])
             velocity = np.array([np.ravel(state[f"v{a}_sv_mps"])[0] for a in "xyz"])
             mine = satellite_state(ours[(prn, toe)], week, tow)
-            worst = np.maximum(worst, [np.linalg.norm(mine.position_m - position), np.linalg.norm(mine.velocity_mps - velocity),
-                                       abs(SPEED_OF_LIGHT_MPS * mine.clock_bias_s - np.ravel(state["b_sv_m"])[0])])
+            worst = np.maximum(
+                worst,
+                [
+                    np.linalg.norm(mine.position_m - position),
+                    np.linalg.norm(mine.velocity_mps - velocity),
+                    abs(SPEED_OF_LIGHT_MPS * mine.clock_bias_s - np.ravel(state["b_sv_m"])[0]),
+                ],
+            )
     return tuple(worst)
 
 
@@ -75,7 +81,7 @@ def test_relativistic_term_equals_position_velocity_form():
     eph = _ephemeris()
     state = satellite_state(eph, 2051, eph.toe_s + 2000)
     inertial_velocity = state.velocity_mps + np.cross([0, 0, EARTH_ROTATION_RATE_RADPS], state.position_m)
-    expected = -2.0 * state.position_m @ inertial_velocity / SPEED_OF_LIGHT_MPS ** 2
+    expected = -2.0 * state.position_m @ inertial_velocity / SPEED_OF_LIGHT_MPS**2
     assert state.relativistic_s == pytest.approx(expected, abs=2e-11)  # the harmonic terms make a small difference
 
 

@@ -22,7 +22,10 @@ def test_round_trip_and_continuous_seconds():
     assert gt.split_gps_seconds(gt.gps_seconds(week, tow)) == (week, pytest.approx(tow))
 
 
-@pytest.mark.parametrize("broadcast, reference, full", [(1023, 2051, 2047), (3, 2051, 2051), (1000, 1023, 1000), (5, 1023, 1029), (1020, 1026, 1020)])
+@pytest.mark.parametrize(
+    "broadcast, reference, full",
+    [(1023, 2051, 2047), (3, 2051, 2051), (1000, 1023, 1000), (5, 1023, 1029), (1020, 1026, 1020)],
+)
 def test_week_rollover(broadcast, reference, full):
     assert gt.resolve_week_rollover(broadcast, reference) == full
     assert full % 1024 == broadcast

@@ -37,7 +37,7 @@ def make_float32_iq(n):
 
 def make_2bit(n):
     levels = RNG.choice(np.array([-3, -1, 1, 3]), n)
-    x = (levels - 1) // 2                      # level 2x+1 -> x in {-2,-1,0,1}
+    x = (levels - 1) // 2  # level 2x+1 -> x in {-2,-1,0,1}
     u = (x & 3).astype(np.uint8).reshape(-1, 4)  # two's complement bits
     packed = (u[:, 0] << 6) | (u[:, 1] << 4) | (u[:, 2] << 2) | u[:, 3]  # first sample in the MSBs
     return packed.astype(np.uint8).tobytes(), levels.astype(np.complex64)
@@ -48,8 +48,14 @@ def make_1bit(n):
     return np.packbits(bits).tobytes(), (1 - 2 * bits.astype(np.float32)).astype(np.complex64)  # bit 0 -> +1
 
 
-MAKERS = {"int8": make_int8, "int8-iq": make_int8_iq, "int16-iq": make_int16_iq,
-          "float32-iq": make_float32_iq, "2bit": make_2bit, "1bit": make_1bit}
+MAKERS = {
+    "int8": make_int8,
+    "int8-iq": make_int8_iq,
+    "int16-iq": make_int16_iq,
+    "float32-iq": make_float32_iq,
+    "2bit": make_2bit,
+    "1bit": make_1bit,
+}
 FS = 1.0e6
 N = 4096  # samples: a multiple of 8 so that every format has whole bytes
 
@@ -113,14 +119,16 @@ def test_start_offsets_and_durations(tmp_path, name):
     src = open_named(write(tmp_path, "x.bin", raw), name)
     for start, count in [(0, 1), (1, 7), (3, 5), (5, 1000), (N - 3, 3), (N, 0), (1234, N - 1234)]:
         got = src.read(start / FS, count / FS)
-        np.testing.assert_array_equal(got, expected[start:start + count], err_msg=f"{start}+{count}")
-        np.testing.assert_array_equal(src.read_samples(start, count), expected[start:start + count])
+        np.testing.assert_array_equal(got, expected[start : start + count], err_msg=f"{start}+{count}")
+        np.testing.assert_array_equal(src.read_samples(start, count), expected[start : start + count])
     np.testing.assert_array_equal(src.read(17 / FS), expected[17:])
 
 
 @pytest.mark.parametrize("name", ["int8", "int16-iq", "2bit", "1bit"])
-@pytest.mark.parametrize("chunk, start, duration", [(1000, 0, None), (1024, 0, None), (333, 5, None),
-                                                    (100, 3, 1001), (N, 0, None), (5000, 1, None), (7, 4090, None)])
+@pytest.mark.parametrize(
+    "chunk, start, duration",
+    [(1000, 0, None), (1024, 0, None), (333, 5, None), (100, 3, 1001), (N, 0, None), (5000, 1, None), (7, 4090, None)],
+)
 def test_chunks_cover_the_range_exactly_once(tmp_path, name, chunk, start, duration):
     raw, expected = MAKERS[name](N)
     src = open_named(write(tmp_path, "x.bin", raw), name)
@@ -181,14 +189,20 @@ def test_decode_samples_binding_directly():
     np.testing.assert_array_equal(out, [258 - 2j])
     np.testing.assert_array_equal(_core.decode_samples(raw, 4, 2, True, 1, 0, 16, True, "TC", True), [258 + 2j])
     # big-endian words
-    np.testing.assert_array_equal(_core.decode_samples(raw, 4, 2, False, 1, 0, 16, True, "TC", False),
-                                  [513 - 257j])
+    np.testing.assert_array_equal(_core.decode_samples(raw, 4, 2, False, 1, 0, 16, True, "TC", False), [513 - 257j])
     # each encoding of 2-bit fields 00 01 10 11
     byte = np.array([0b00011011], np.uint8)
-    for enc, want in {"TC": [0, 1, -2, -1], "TCA": [1, 3, -3, -1], "OB": [-2, -1, 0, 1],
-                      "OBA": [-3, -1, 1, 3], "SM": [0, 1, 0, -1], "SMA": [1, 3, -1, -3]}.items():
-        np.testing.assert_array_equal(_core.decode_samples(byte, 1, 1, True, 4, 0, 2, False, enc, False).real,
-                                      want, err_msg=enc)
+    for enc, want in {
+        "TC": [0, 1, -2, -1],
+        "TCA": [1, 3, -3, -1],
+        "OB": [-2, -1, 0, 1],
+        "OBA": [-3, -1, 1, 3],
+        "SM": [0, 1, 0, -1],
+        "SMA": [1, 3, -1, -3],
+    }.items():
+        np.testing.assert_array_equal(
+            _core.decode_samples(byte, 1, 1, True, 4, 0, 2, False, enc, False).real, want, err_msg=enc
+        )
     with pytest.raises(ValueError, match="3 byte\\(s\\) left over"):
         _core.decode_samples(np.zeros(7, np.uint8), 4, 2, True, 1, 0, 16, True, "TC", False)
     with pytest.raises(ValueError, match="unknown sample encoding"):
@@ -285,8 +299,9 @@ def test_ion_metadata_gives_layout_rate_and_frequencies(tmp_path):
     assert open_if(data, metadata=meta, fs_hz=5e6, if_hz=1.0).fs_hz == 5e6
 
 
-@pytest.mark.parametrize("fmt, conj, neg", [("IQ", False, False), ("IQn", True, False),
-                                            ("InQ", True, True), ("InQn", False, True)])
+@pytest.mark.parametrize(
+    "fmt, conj, neg", [("IQ", False, False), ("IQn", True, False), ("InQ", True, True), ("InQn", False, True)]
+)
 def test_ion_negated_formats(tmp_path, fmt, conj, neg):
     data, meta, expected = write_codc_like(tmp_path, 64, fmt=fmt)
     want = np.conj(expected) if conj else expected
@@ -328,8 +343,10 @@ def test_data_file_of_the_metadata_missing(tmp_path):
 
 # ---------------------------------------------------------------------------------- real recordings
 IFEN = "if/ion-ifen-dual/"
-IFEN_FILES = {"ANT0-E1L1": IFEN + "SX3_AltBOC_DualRF_Band1_FE0_ANT0_f1575420000.stream",
-              "ANT1-E1L1": IFEN + "SX3_AltBOC_DualRF_Band3_FE0_ANT1_f1575420000.stream"}
+IFEN_FILES = {
+    "ANT0-E1L1": IFEN + "SX3_AltBOC_DualRF_Band1_FE0_ANT0_f1575420000.stream",
+    "ANT1-E1L1": IFEN + "SX3_AltBOC_DualRF_Band3_FE0_ANT1_f1575420000.stream",
+}
 
 
 def check_levels_and_mean(x: np.ndarray, levels=None):
@@ -342,8 +359,10 @@ def check_levels_and_mean(x: np.ndarray, levels=None):
 
 
 @pytest.mark.real
-@pytest.mark.parametrize("name, fs, if_hz, seconds", [("L1_20211125_004000_12MHz_I.bin", 12e6, 3e6, 0.1),
-                                                     ("L1_20211201_054600_24MHz_I.bin", 24e6, 6e6, 0.1)])
+@pytest.mark.parametrize(
+    "name, fs, if_hz, seconds",
+    [("L1_20211125_004000_12MHz_I.bin", 12e6, 3e6, 0.1), ("L1_20211201_054600_24MHz_I.bin", 24e6, 6e6, 0.1)],
+)
 def test_real_pocketsdr(shared_data, name, fs, if_hz, seconds):
     path = shared_file(shared_data, "if/pocketsdr/" + name)
     src = open_if(path, fs_hz=fs, if_hz=if_hz, sample_format="int8")
@@ -364,8 +383,9 @@ def test_real_codc_int16_iq(shared_data):
     check_levels_and_mean(x)
     assert np.all(x.real == np.round(x.real)) and np.abs(x.real).max() < 32768
     # the same samples through the named format
-    np.testing.assert_array_equal(open_if(data, fs_hz=5e6, sample_format="int16-iq").read(0.1, 1e-3),
-                                  src.read(0.1, 1e-3))
+    np.testing.assert_array_equal(
+        open_if(data, fs_hz=5e6, sample_format="int16-iq").read(0.1, 1e-3), src.read(0.1, 1e-3)
+    )
 
 
 @pytest.mark.real
@@ -407,7 +427,7 @@ def test_real_ifen_sample_order_is_stationary(shared_data):
         msb = open_if(raw, fs_hz=20e6, if_hz=5e6, sample_format="2bit").read().real.astype(np.float64)
         for y, stationary in ((x, True), (msb, False)):
             y = y - y.mean()
-            r = [np.mean(y[p:-8:4] * y[p + 1:-7:4]) / y.var() for p in range(4)]
+            r = [np.mean(y[p:-8:4] * y[p + 1 : -7 : 4]) / y.var() for p in range(4)]
             spread = max(r) - min(r)
             assert (spread < 0.02) == stationary, r
 

@@ -14,27 +14,40 @@ from indoorgnss.io.ion_metadata import IonMetadata, describe, read_ion_metadata
 NS = 'xmlns="http://www.ion.org/standards/sdrwg/schema/metadata.xsd"'
 
 
-def metadata_xml(lanes: str, *, freqbase='<freqbase format="MHz">4</freqbase>',
-                 band='<centerfreq format="MHz">1575.42</centerfreq><translatedfreq format="Hz">4092000</translatedfreq>',
-                 files='', prefix='<?xml version="1.0" encoding="UTF-8"?>\n') -> str:
-    return (f'{prefix}<metadata {NS}>\n<system id="Sys">{freqbase}</system>\n<band id="B">{band}</band>\n'
-            f'{lanes}\n{files}</metadata>\n')
+def metadata_xml(
+    lanes: str,
+    *,
+    freqbase='<freqbase format="MHz">4</freqbase>',
+    band='<centerfreq format="MHz">1575.42</centerfreq><translatedfreq format="Hz">4092000</translatedfreq>',
+    files="",
+    prefix='<?xml version="1.0" encoding="UTF-8"?>\n',
+) -> str:
+    return (
+        f'{prefix}<metadata {NS}>\n<system id="Sys">{freqbase}</system>\n<band id="B">{band}</band>\n'
+        f"{lanes}\n{files}</metadata>\n"
+    )
 
 
 def lane(lid: str, chunk: str, block_extra: str = "") -> str:
-    return (f'<lane id="{lid}"><system id="Sys"/><block><cycles>0</cycles>{block_extra}'
-            f'<chunk>{chunk}</chunk></block></lane>')
+    return (
+        f'<lane id="{lid}"><system id="Sys"/><block><cycles>0</cycles>{block_extra}'
+        f"<chunk>{chunk}</chunk></block></lane>"
+    )
 
 
 def stream(sid: str, rate: int, q: int, packed: int, fmt="IF", enc="TC", extra="") -> str:
-    return (f'<stream id="{sid}"><ratefactor>{rate}</ratefactor><quantization>{q}</quantization>'
-            f'<packedbits>{packed}</packedbits>{extra}<format>{fmt}</format><encoding>{enc}</encoding>'
-            f'<band id="B"/></stream>')
+    return (
+        f'<stream id="{sid}"><ratefactor>{rate}</ratefactor><quantization>{q}</quantization>'
+        f"<packedbits>{packed}</packedbits>{extra}<format>{fmt}</format><encoding>{enc}</encoding>"
+        f'<band id="B"/></stream>'
+    )
 
 
 def chunk(size_word: int, count: int, lump: str, endian="Little", extra="") -> str:
-    return (f'<sizeword>{size_word}</sizeword><countwords>{count}</countwords><endian>{endian}</endian>'
-            f'{extra}<lump>{lump}</lump>')
+    return (
+        f"<sizeword>{size_word}</sizeword><countwords>{count}</countwords><endian>{endian}</endian>"
+        f"{extra}<lump>{lump}</lump>"
+    )
 
 
 def parse(tmp_path, xml: str, name="m.sdrx") -> IonMetadata:
@@ -44,13 +57,22 @@ def parse(tmp_path, xml: str, name="m.sdrx") -> IonMetadata:
 
 
 # --------------------------------------------------------------------------------- units and fields
-@pytest.mark.parametrize("unit, value, hz", [("Hz", "16368000", 16.368e6), ("kHz", "16368", 16.368e6),
-                                             ("MHz", "16.368", 16.368e6), ("GHz", "0.016368", 16.368e6),
-                                             (None, "2000000", 2e6)])
+@pytest.mark.parametrize(
+    "unit, value, hz",
+    [
+        ("Hz", "16368000", 16.368e6),
+        ("kHz", "16368", 16.368e6),
+        ("MHz", "16.368", 16.368e6),
+        ("GHz", "0.016368", 16.368e6),
+        (None, "2000000", 2e6),
+    ],
+)
 def test_frequency_units(tmp_path, unit, value, hz):
     fmt = f' format="{unit}"' if unit else ""
-    md = parse(tmp_path, metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))),
-                                      freqbase=f"<freqbase{fmt}>{value}</freqbase>"))
+    md = parse(
+        tmp_path,
+        metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))), freqbase=f"<freqbase{fmt}>{value}</freqbase>"),
+    )
     assert md.systems["Sys"].freqbase_hz == pytest.approx(hz, rel=1e-12)
     r = md.resolve("S")
     assert r.fs_hz == pytest.approx(hz, rel=1e-12)
@@ -66,16 +88,20 @@ def test_rate_factor_multiplies_the_base_frequency(tmp_path):
 
 def test_unknown_unit_names_the_element(tmp_path):
     with pytest.raises(InputFileError, match="freqbase format='THz'.*unknown unit"):
-        parse(tmp_path, metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))),
-                                     freqbase='<freqbase format="THz">1</freqbase>'))
+        parse(
+            tmp_path,
+            metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))), freqbase='<freqbase format="THz">1</freqbase>'),
+        )
 
 
 def test_bad_numbers_and_missing_fields(tmp_path):
     with pytest.raises(InputFileError, match="<ratefactor> is 'four', expected a whole number"):
         parse(tmp_path, metadata_xml(lane("L", chunk(1, 1, stream("S", "four", 8, 8)))))
     with pytest.raises(InputFileError, match="lacks <quantization>"):
-        parse(tmp_path, metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8).replace(
-            "<quantization>8</quantization>", "")))))
+        parse(
+            tmp_path,
+            metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8).replace("<quantization>8</quantization>", "")))),
+        )
     with pytest.raises(InputFileError, match="not valid XML"):
         parse(tmp_path, "<metadata><lane></metadata>")
     with pytest.raises(InputFileError, match="root element is <html>"):
@@ -135,21 +161,29 @@ def test_lumps_repeated_in_a_chunk(tmp_path):
     md = parse(tmp_path, metadata_xml(lane("L", chunk(4, 1, stream("S", 1, 4, 4, enc="OB"), endian="Big"))))
     f = md.resolve("S").sample_format
     assert (f.samples_per_chunk, f.bit_offset, f.reversed) == (8, 0, False)
-    np.testing.assert_array_equal(f.decode(np.array([0x01, 0x23, 0x45, 0x67], np.uint8)).real,
-                                  np.arange(8) - 8)
+    np.testing.assert_array_equal(f.decode(np.array([0x01, 0x23, 0x45, 0x67], np.uint8)).real, np.arange(8) - 8)
 
 
-@pytest.mark.parametrize("what, lanes, match", [
-    ("Q first", lane("L", chunk(2, 1, stream("S", 1, 8, 16, fmt="QI"))), "format 'QI' is not supported"),
-    ("two lumps", lane("L", chunk(2, 1, stream("S", 1, 8, 8)) + "<lump>" + stream("T", 1, 8, 8) + "</lump>"),
-     "2 lumps are not supported"),
-    ("too many bits", lane("L", chunk(1, 1, stream("S", 2, 8, 8))), "need 16 bits, more than the packedbits 8"),
-    ("lump too big", lane("L", chunk(1, 1, stream("S", 1, 16, 16))), "do not fit the 8-bit chunk"),
-    ("fp16", lane("L", chunk(2, 1, stream("S", 1, 16, 16, enc="FP"))), "IEEE float32 only"),
-    ("encoding", lane("L", chunk(1, 1, stream("S", 1, 8, 8, enc="GRAY"))), "encoding 'GRAY' is not supported"),
-    ("interleaved repeats", lane("L", chunk(1, 1, stream("S", 1, 2, 2) + stream("T", 1, 2, 2))),
-     "interleaving streams"),
-])
+@pytest.mark.parametrize(
+    "what, lanes, match",
+    [
+        ("Q first", lane("L", chunk(2, 1, stream("S", 1, 8, 16, fmt="QI"))), "format 'QI' is not supported"),
+        (
+            "two lumps",
+            lane("L", chunk(2, 1, stream("S", 1, 8, 8)) + "<lump>" + stream("T", 1, 8, 8) + "</lump>"),
+            "2 lumps are not supported",
+        ),
+        ("too many bits", lane("L", chunk(1, 1, stream("S", 2, 8, 8))), "need 16 bits, more than the packedbits 8"),
+        ("lump too big", lane("L", chunk(1, 1, stream("S", 1, 16, 16))), "do not fit the 8-bit chunk"),
+        ("fp16", lane("L", chunk(2, 1, stream("S", 1, 16, 16, enc="FP"))), "IEEE float32 only"),
+        ("encoding", lane("L", chunk(1, 1, stream("S", 1, 8, 8, enc="GRAY"))), "encoding 'GRAY' is not supported"),
+        (
+            "interleaved repeats",
+            lane("L", chunk(1, 1, stream("S", 1, 2, 2) + stream("T", 1, 2, 2))),
+            "interleaving streams",
+        ),
+    ],
+)
 def test_unsupported_layouts_say_what(tmp_path, what, lanes, match):
     md = parse(tmp_path, metadata_xml(lanes))
     with pytest.raises(InputFileError, match=match):
@@ -157,17 +191,22 @@ def test_unsupported_layouts_say_what(tmp_path, what, lanes, match):
 
 
 def test_missing_stream_lists_the_ones_that_exist(tmp_path):
-    md = parse(tmp_path, metadata_xml(lane("L1", chunk(1, 1, stream("A", 1, 8, 8))) +
-                                      lane("L2", chunk(1, 1, stream("B", 1, 8, 8)))))
+    md = parse(
+        tmp_path,
+        metadata_xml(lane("L1", chunk(1, 1, stream("A", 1, 8, 8))) + lane("L2", chunk(1, 1, stream("B", 1, 8, 8)))),
+    )
     with pytest.raises(InputFileError, match="no stream 'C' in the metadata; its streams are 'A', 'B'"):
         md.resolve("C")
 
 
 def test_files_map_to_lanes(tmp_path):
-    files = ('<file><url>a.bin</url><lane id="L1"/></file>'
-             '<file><lane id="L2"/><url>sub/b.bin</url></file>')
-    md = parse(tmp_path, metadata_xml(lane("L1", chunk(1, 1, stream("A", 1, 8, 8))) +
-                                      lane("L2", chunk(1, 1, stream("B", 1, 8, 8))), files=files))
+    files = '<file><url>a.bin</url><lane id="L1"/></file><file><lane id="L2"/><url>sub/b.bin</url></file>'
+    md = parse(
+        tmp_path,
+        metadata_xml(
+            lane("L1", chunk(1, 1, stream("A", 1, 8, 8))) + lane("L2", chunk(1, 1, stream("B", 1, 8, 8))), files=files
+        ),
+    )
     assert md.lane_of_file(tmp_path / "a.bin").id == "L1"
     assert md.lane_of_file("/elsewhere/b.bin").id == "L2"  # by name where the paths differ
     assert md.resolve("B").data_file == (tmp_path / "sub" / "b.bin").resolve()
@@ -182,8 +221,10 @@ def test_files_map_to_lanes(tmp_path):
 
 
 def test_header_of_a_single_block_is_skipped(tmp_path):
-    xml = metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8)), "<sizeheader>3</sizeheader><sizefooter>2</sizefooter>"),
-                       files='<file><url>d.bin</url><lane id="L"/></file>')
+    xml = metadata_xml(
+        lane("L", chunk(1, 1, stream("S", 1, 8, 8)), "<sizeheader>3</sizeheader><sizefooter>2</sizefooter>"),
+        files='<file><url>d.bin</url><lane id="L"/></file>',
+    )
     (tmp_path / "m.sdrx").write_text(xml)
     (tmp_path / "d.bin").write_bytes(bytes([9, 9, 9, 1, 2, 3, 9, 9]))
     src = open_if(tmp_path / "m.sdrx")
@@ -191,7 +232,9 @@ def test_header_of_a_single_block_is_skipped(tmp_path):
 
 
 def test_undefined_references_are_reported(tmp_path):
-    xml = metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))).replace('<system id="Sys"/>', '<system id="Nope"/>'))
+    xml = metadata_xml(
+        lane("L", chunk(1, 1, stream("S", 1, 8, 8))).replace('<system id="Sys"/>', '<system id="Nope"/>')
+    )
     with pytest.raises(InputFileError, match="system 'Nope' is not defined"):
         parse(tmp_path, xml).resolve("S")
     xml = metadata_xml(lane("L", chunk(1, 1, stream("S", 1, 8, 8))).replace('<band id="B"/>', '<band id="X"/>'))
@@ -224,7 +267,13 @@ def test_real_ifen_smfx(shared_data):
         assert (r.lane_id, r.fs_hz, r.if_hz) == (lane_id, 20e6, 5000445.88565834)
         assert r.center_frequency_hz == 1575.42e6
         f = r.sample_format
-        assert (f.chunk_bytes, f.samples_per_chunk, f.quantization_bits, f.is_complex, f.encoding) == (1, 4, 2, False, "TCA")
+        assert (f.chunk_bytes, f.samples_per_chunk, f.quantization_bits, f.is_complex, f.encoding) == (
+            1,
+            4,
+            2,
+            False,
+            "TCA",
+        )
         assert f.reversed  # shift="Right": first sample in the least significant bits
         assert r.data_file.name == f"SX3_AltBOC_DualRF_Band{band}_FE0_ANT{sid[3]}_f1575420000.stream"
         assert md.streams_of_file(r.data_file) == [sid]

@@ -27,7 +27,9 @@ def test_rinex2_fixture():
 def test_rinex210_header_reads_the_same(tmp_path):
     text = (FIXTURES / "synthetic_gps.19n").read_text().replace("     2.11", "     2.10", 1)
     (tmp_path / "v210.19n").write_text(text)
-    assert read_rinex_nav(tmp_path / "v210.19n").ephemerides == read_rinex_nav(FIXTURES / "synthetic_gps.19n").ephemerides
+    assert (
+        read_rinex_nav(tmp_path / "v210.19n").ephemerides == read_rinex_nav(FIXTURES / "synthetic_gps.19n").ephemerides
+    )
 
 
 def test_rinex3_mixed_skips_other_systems_and_short_last_line():
@@ -67,7 +69,9 @@ def test_against_georinex():
 
 
 @pytest.mark.real
-@pytest.mark.parametrize("relative, count", [("nav/brdc0010.22n", 422), ("obs/urbannav-tst-20190428/hksc1180.19n", 203)])
+@pytest.mark.parametrize(
+    "relative, count", [("nav/brdc0010.22n", 422), ("obs/urbannav-tst-20190428/hksc1180.19n", 203)]
+)
 def test_real_files(shared_data, relative, count):
     nav = read_rinex_nav(shared_file(shared_data, relative))
     assert len(nav.ephemerides) == count

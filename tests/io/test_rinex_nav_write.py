@@ -10,9 +10,36 @@ import pytest
 from indoorgnss.io.rinex_nav import read_rinex_nav, write_rinex_nav
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "synthetic_gps.19n"
-FIELDS = ("week", "toe_s", "toc_week", "toc_s", "af0_s", "af1_sps", "af2_sps2", "iode", "iodc", "crs_m", "crc_m",
-          "cus_rad", "cuc_rad", "cis_rad", "cic_rad", "delta_n_radps", "m0_rad", "e", "sqrt_a_sqrtm", "omega0_rad",
-          "i0_rad", "omega_rad", "omega_dot_radps", "idot_radps", "tgd_s", "health", "ura_m", "fit_interval_h")
+FIELDS = (
+    "week",
+    "toe_s",
+    "toc_week",
+    "toc_s",
+    "af0_s",
+    "af1_sps",
+    "af2_sps2",
+    "iode",
+    "iodc",
+    "crs_m",
+    "crc_m",
+    "cus_rad",
+    "cuc_rad",
+    "cis_rad",
+    "cic_rad",
+    "delta_n_radps",
+    "m0_rad",
+    "e",
+    "sqrt_a_sqrtm",
+    "omega0_rad",
+    "i0_rad",
+    "omega_rad",
+    "omega_dot_radps",
+    "idot_radps",
+    "tgd_s",
+    "health",
+    "ura_m",
+    "fit_interval_h",
+)
 
 
 def test_round_trip(tmp_path):

@@ -23,7 +23,12 @@ def test_fixture_values(name, skipped):
     assert list(table.prn) == [5, 12, 30, 5, 12]  # the event epoch and its comment are skipped
     assert list(table.tow_s) == [45874.0] * 3 + [45875.0] * 2 and set(table.gps_week) == {2051}
     first = table.iloc[0]
-    assert (first.pseudorange_m, first.carrier_cycles, first.doppler_hz, first.cn0_dbhz) == (21000000.123, 110355000.456, -1234.567, 45.0)
+    assert (first.pseudorange_m, first.carrier_cycles, first.doppler_hz, first.cn0_dbhz) == (
+        21000000.123,
+        110355000.456,
+        -1234.567,
+        45.0,
+    )
     assert list(table.lock) == [True, False, False, True, True]  # no phase / LLI bit 0 set
     assert np.isnan(table.carrier_cycles[1])
 
@@ -33,10 +38,18 @@ def _simulated_table():
     rows = []
     for epoch in range(3):
         for prn in (2, 5, 13, 29):
-            rows.append({"gps_week": 2051, "tow_s": 45874.0 + epoch + 0.25, "prn": prn,
-                         "pseudorange_m": round(2.1e7 + rng.uniform(0, 4e6), 3), "doppler_hz": round(rng.uniform(-4e3, 4e3), 3),
-                         "carrier_cycles": round(1.1e8 + rng.uniform(0, 2e7), 3) if prn != 13 else np.nan,
-                         "cn0_dbhz": round(rng.uniform(20, 50), 3), "lock": prn != 13 and not (prn == 29 and epoch == 1)})
+            rows.append(
+                {
+                    "gps_week": 2051,
+                    "tow_s": 45874.0 + epoch + 0.25,
+                    "prn": prn,
+                    "pseudorange_m": round(2.1e7 + rng.uniform(0, 4e6), 3),
+                    "doppler_hz": round(rng.uniform(-4e3, 4e3), 3),
+                    "carrier_cycles": round(1.1e8 + rng.uniform(0, 2e7), 3) if prn != 13 else np.nan,
+                    "cn0_dbhz": round(rng.uniform(20, 50), 3),
+                    "lock": prn != 13 and not (prn == 29 and epoch == 1),
+                }
+            )
     return observation_table(pd.DataFrame(rows))
 
 
@@ -94,9 +107,13 @@ def test_errors(tmp_path):
 
 @pytest.mark.real
 def test_urbannav_rinex303(shared_data):
-    table, header = read_rinex_obs_with_header(shared_file(shared_data, "obs/urbannav-tst-20190428/COM3_190428_124409.obs"))
+    table, header = read_rinex_obs_with_header(
+        shared_file(shared_data, "obs/urbannav-tst-20190428/COM3_190428_124409.obs")
+    )
     assert header.version == 3.03 and header.gps_types == ["C1C", "L1C", "D1C", "S1C"]
     assert table.groupby(["gps_week", "tow_s"]).ngroups == 1758
     assert table.tow_s.min() == pytest.approx(45873.997) and set(table.gps_week) == {2051}
-    assert table.prn.between(1, 32).all() and table.pseudorange_m.between(1.8e7, 2.7e7).all()  # ranges minus a -3.2 ms clock
+    assert (
+        table.prn.between(1, 32).all() and table.pseudorange_m.between(1.8e7, 2.7e7).all()
+    )  # ranges minus a -3.2 ms clock
     assert table.cn0_dbhz.between(10, 60).all()

@@ -21,24 +21,31 @@ WEEK, TOW = 2190, 518400.0  # 2022-01-01 00:00:00 GPST = 2021-12-31 23:59:42 UTC
 
 def _trajectory(n=6, status=True):
     rng = np.random.default_rng(7)
-    table = pd.DataFrame({
-        "gps_week": np.full(n, WEEK, dtype="int64"),
-        "tow_s": TOW + np.arange(n, dtype=float),
-        # both hemispheres: S/N latitudes, W/E longitudes
-        "lat_deg": np.array([-33.856784123456, 22.30412345678, -0.000001234, 51.4778912345, -89.9999999, 12.3])[:n]
-                   + rng.normal(0, 1e-7, n),
-        "lon_deg": np.array([151.215297123456, 114.17765432198, -0.000004321, -122.419415678, -179.99999999, 0.5])[:n],
-        "height_m": np.array([25.123, 3.5, -12.25, 100.0, 2000.0, 7.0])[:n],
-        "ve_mps": np.zeros(n), "vn_mps": np.zeros(n), "vu_mps": np.zeros(n),
-        "num_sats": np.array([8, 12, 5, 3, 9, 10])[:n],
-        "hdop": np.array([0.84, 1.25, 2.0, np.nan, 1.1, 0.9])[:n],
-    })
+    table = pd.DataFrame(
+        {
+            "gps_week": np.full(n, WEEK, dtype="int64"),
+            "tow_s": TOW + np.arange(n, dtype=float),
+            # both hemispheres: S/N latitudes, W/E longitudes
+            "lat_deg": np.array([-33.856784123456, 22.30412345678, -0.000001234, 51.4778912345, -89.9999999, 12.3])[:n]
+            + rng.normal(0, 1e-7, n),
+            "lon_deg": np.array([151.215297123456, 114.17765432198, -0.000004321, -122.419415678, -179.99999999, 0.5])[
+                :n
+            ],
+            "height_m": np.array([25.123, 3.5, -12.25, 100.0, 2000.0, 7.0])[:n],
+            "ve_mps": np.zeros(n),
+            "vn_mps": np.zeros(n),
+            "vu_mps": np.zeros(n),
+            "num_sats": np.array([8, 12, 5, 3, 9, 10])[:n],
+            "hdop": np.array([0.84, 1.25, 2.0, np.nan, 1.1, 0.9])[:n],
+        }
+    )
     if status:
         table["status"] = ["ok", "ok", "ok", "too_few_satellites", "ok", "ok"][:n]
     return table
 
 
 # ------------------------------------------------------------------------------------------------ KML
+
 
 def _kml_coordinates(text):
     return [tuple(float(v) for v in item.split(",")) for item in text.split()]
@@ -84,8 +91,15 @@ def test_kml_point_placemarks_carry_time_and_data(tmp_path):
 
 def test_kml_thins_placemarks_and_skips_non_finite_epochs(tmp_path):
     n = 5001
-    table = pd.DataFrame({"gps_week": WEEK, "tow_s": np.arange(n) * 0.1, "lat_deg": 10 + np.arange(n) * 1e-6,
-                          "lon_deg": -20.0 + np.zeros(n), "height_m": 5.0})
+    table = pd.DataFrame(
+        {
+            "gps_week": WEEK,
+            "tow_s": np.arange(n) * 0.1,
+            "lat_deg": 10 + np.arange(n) * 1e-6,
+            "lon_deg": -20.0 + np.zeros(n),
+            "height_m": 5.0,
+        }
+    )
     table.loc[7, "lat_deg"] = np.nan
     path = tmp_path / "long.kml"
     write_kml(table, path)
@@ -106,6 +120,7 @@ def test_kml_without_status_and_with_too_few_valid_epochs(tmp_path):
 
 
 # -------------------------------------------------------------------------------------------- GeoJSON
+
 
 def test_geojson_structure_and_coordinate_order(tmp_path):
     table = _trajectory()
@@ -146,6 +161,7 @@ def test_geojson_only_present_optional_columns_and_no_track(tmp_path):
 
 
 # ----------------------------------------------------------------------------------------------- NMEA
+
 
 def _checksum(body):
     value = 0
@@ -256,8 +272,10 @@ def test_writers_leave_no_partial_file_on_error(tmp_path):
         write_kml(pd.DataFrame({"gps_week": [WEEK], "tow_s": [TOW]}), path)
     assert not os.listdir(tmp_path)
     with pytest.raises(ValueError, match="height_m"):
-        write_nmea(pd.DataFrame({"gps_week": [WEEK], "tow_s": [TOW], "lat_deg": [1.0], "lon_deg": [2.0]}),
-                   tmp_path / "bad.nmea")
+        write_nmea(
+            pd.DataFrame({"gps_week": [WEEK], "tow_s": [TOW], "lat_deg": [1.0], "lon_deg": [2.0]}),
+            tmp_path / "bad.nmea",
+        )
     assert not os.listdir(tmp_path)
 
 
@@ -269,6 +287,7 @@ def test_longitude_beyond_180_is_wrapped():
 
 def test_status_enum_values_count_as_ok():
     from indoorgnss.positioning.wls import Status
+
     table = _trajectory()
     table["status"] = [Status.OK, Status.OK, Status.NOT_CONVERGED, Status.OK, Status.OK, Status.OK]
     assert tf.valid_mask(table).tolist() == [True, True, False, True, True, True]

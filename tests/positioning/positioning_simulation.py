@@ -41,14 +41,22 @@ class Sky:
     unit_enu: np.ndarray
 
 
-def sky(nav: NavigationData, receiver_ecef, velocity_enu=(0.0, 0.0, 0.0), clock_bias_m=1500.0, clock_drift_mps=40.0,
-        tow=TOW, mask_deg=12.0) -> Sky:
+def sky(
+    nav: NavigationData,
+    receiver_ecef,
+    velocity_enu=(0.0, 0.0, 0.0),
+    clock_bias_m=1500.0,
+    clock_drift_mps=40.0,
+    tow=TOW,
+    mask_deg=12.0,
+) -> Sky:
     store = EphemerisStore(nav)
     receiver_ecef = np.asarray(receiver_ecef, float)
     rotation = ecef_to_enu_matrix(LAT, LON)
     v_ecef = rotation.T @ np.asarray(velocity_enu, float)
     out = {k: [] for k in ("prn", "pr", "dop", "cn0", "el", "u")}
     from indoorgnss.gnss.frames import ecef_to_geodetic
+
     lat, lon, height = (float(v) for v in ecef_to_geodetic(receiver_ecef))
     for prn in store.prns:
         eph = store.select(prn, WEEK, tow)
@@ -68,7 +76,14 @@ def sky(nav: NavigationData, receiver_ecef, velocity_enu=(0.0, 0.0, 0.0), clock_
         out["cn0"].append(28.0 + 20.0 * np.sin(el) + 3.0 * np.cos(3.0 * prn))
         out["el"].append(el)
         out["u"].append(rotation @ unit)
-    return Sky(out["prn"], np.array(out["pr"]), np.array(out["dop"]), np.array(out["cn0"]), np.array(out["el"]), np.array(out["u"]))
+    return Sky(
+        out["prn"],
+        np.array(out["pr"]),
+        np.array(out["dop"]),
+        np.array(out["cn0"]),
+        np.array(out["el"]),
+        np.array(out["u"]),
+    )
 
 
 def noise(rng, weighting: WeightingConfig, s: Sky) -> tuple[np.ndarray, np.ndarray]:

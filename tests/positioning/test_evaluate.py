@@ -10,7 +10,9 @@ from indoorgnss.positioning.evaluate import VelocityEvaluation, evaluate, evalua
 
 def _truth(n=100):
     tow = 1000.0 + np.arange(n)
-    return pd.DataFrame({"gps_week": 2051, "tow_s": tow, "lat_deg": 22.3 + 1e-5 * np.arange(n), "lon_deg": 114.18, "height_m": 5.0})
+    return pd.DataFrame(
+        {"gps_week": 2051, "tow_s": tow, "lat_deg": 22.3 + 1e-5 * np.arange(n), "lon_deg": 114.18, "height_m": 5.0}
+    )
 
 
 def _offset(truth, enu, tow_shift=0.0):
@@ -19,8 +21,19 @@ def _offset(truth, enu, tow_shift=0.0):
         lat, lon = np.radians(row.lat_deg), np.radians(row.lon_deg)
         p = geodetic_to_ecef(lat, lon, row.height_m) + ecef_to_enu_matrix(lat, lon).T @ np.asarray(enu)
         la, lo, h = ecef_to_geodetic(p)
-        rows.append({"gps_week": row.gps_week, "tow_s": row.tow_s + tow_shift, "lat_deg": np.degrees(la), "lon_deg": np.degrees(lo),
-                     "height_m": float(h), "ve_mps": np.nan, "vn_mps": np.nan, "vu_mps": np.nan, "status": "ok"})
+        rows.append(
+            {
+                "gps_week": row.gps_week,
+                "tow_s": row.tow_s + tow_shift,
+                "lat_deg": np.degrees(la),
+                "lon_deg": np.degrees(lo),
+                "height_m": float(h),
+                "ve_mps": np.nan,
+                "vn_mps": np.nan,
+                "vu_mps": np.nan,
+                "status": "ok",
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -29,7 +42,9 @@ def test_constant_offset_gives_its_rms():
     solution = _offset(truth, [3.0, 4.0, -12.0])
     result = evaluate(solution, truth)
     assert result.availability == 1.0 and result.compared == 100
-    assert (result.rms_horizontal_m, result.rms_vertical_m, result.rms_3d_m) == pytest.approx((5.0, 12.0, 13.0), abs=1e-6)
+    assert (result.rms_horizontal_m, result.rms_vertical_m, result.rms_3d_m) == pytest.approx(
+        (5.0, 12.0, 13.0), abs=1e-6
+    )
 
 
 def test_interpolation_and_availability():
@@ -51,7 +66,9 @@ LAT0, LON0, H0 = np.radians(22.3), np.radians(114.18), 5.0
 def _track(ecef_positions, tow):
     """A truth table of ECEF positions (n x 3) at the given seconds of week."""
     lat, lon, h = ecef_to_geodetic(np.asarray(ecef_positions))
-    return pd.DataFrame({"gps_week": 2051, "tow_s": tow, "lat_deg": np.degrees(lat), "lon_deg": np.degrees(lon), "height_m": h})
+    return pd.DataFrame(
+        {"gps_week": 2051, "tow_s": tow, "lat_deg": np.degrees(lat), "lon_deg": np.degrees(lon), "height_m": h}
+    )
 
 
 def _straight_line(tow, v_enu0=(3.0, -4.0, 0.5)):
@@ -64,8 +81,12 @@ def _straight_line(tow, v_enu0=(3.0, -4.0, 0.5)):
 def _expected_enu(truth, v_ecef):
     """ECEF velocities (n x 3 or 3) rotated into ENU at each truth position."""
     v_ecef = np.broadcast_to(v_ecef, (len(truth), 3))
-    return np.array([ecef_to_enu_matrix(np.radians(r.lat_deg), np.radians(r.lon_deg)) @ v
-                     for r, v in zip(truth.itertuples(), v_ecef)])
+    return np.array(
+        [
+            ecef_to_enu_matrix(np.radians(r.lat_deg), np.radians(r.lon_deg)) @ v
+            for r, v in zip(truth.itertuples(), v_ecef)
+        ]
+    )
 
 
 def test_truth_velocity_of_a_straight_line_is_exact_also_at_ends_and_gaps():
@@ -91,7 +112,9 @@ def test_velocity_error_of_a_constant_bias_gives_its_rms_exactly():
     result = evaluate_velocity(solution, truth)
     assert isinstance(result, VelocityEvaluation)
     assert result.availability == 1.0 and result.truth_epochs == 60 and result.compared == 60
-    assert (result.rms_horizontal_mps, result.rms_vertical_mps, result.rms_3d_mps) == pytest.approx((0.5, 1.2, 1.3), abs=1e-7)
+    assert (result.rms_horizontal_mps, result.rms_vertical_mps, result.rms_3d_mps) == pytest.approx(
+        (0.5, 1.2, 1.3), abs=1e-7
+    )
     # epochs without a velocity count against availability and are not compared
     solution.loc[::3, "velocity_status"] = "too_few_satellites"
     solution.loc[::3, ["ve_mps", "vn_mps", "vu_mps"]] = np.nan
@@ -133,7 +156,7 @@ def test_central_difference_on_a_circle_matches_its_closed_form():
     np.testing.assert_allclose(error, closed_form, atol=1e-7)
     # the one-sided ends are first order: off by about the centripetal a h / 2 = r w^2 h / 2
     end_error = np.linalg.norm(got[0] - exact[0])
-    assert end_error == pytest.approx(r * w ** 2 * h / 2, rel=0.05)
+    assert end_error == pytest.approx(r * w**2 * h / 2, rel=0.05)
     # an exact solution scores the closed-form RMS against the differenced truth (ends excluded)
     solution = truth.iloc[inner].copy()
     solution[["ve_mps", "vn_mps", "vu_mps"]] = exact[inner]

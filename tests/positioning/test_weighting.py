@@ -5,7 +5,11 @@ import pytest
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.positioning.weighting import (
-    WeightingConfig, WeightingModel, cofactor, doppler_variance_hz2, pseudorange_variance_m2,
+    WeightingConfig,
+    WeightingModel,
+    cofactor,
+    doppler_variance_hz2,
+    pseudorange_variance_m2,
 )
 
 

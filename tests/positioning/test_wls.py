@@ -6,13 +6,19 @@ sample mean has standard deviation sqrt(2m/N); the tests allow 4 of those (false
 
 import numpy as np
 import pytest
-
 from positioning_simulation import TOW, WEEK, navigation, noise, sky, truth_ecef
+
 from indoorgnss.gnss.orbits import transmit_state
 from indoorgnss.positioning.weighting import WeightingConfig
 from indoorgnss.positioning.wls import (
-    PseudorangeInput, SolverConfig, Status, dilution_of_precision, satellite_geometry, solve_differential_velocity,
-    solve_position, solve_velocity,
+    PseudorangeInput,
+    SolverConfig,
+    Status,
+    dilution_of_precision,
+    satellite_geometry,
+    solve_differential_velocity,
+    solve_position,
+    solve_velocity,
 )
 
 N_TRIALS = 200
@@ -31,7 +37,9 @@ def _chi2_bound(m):
 
 @pytest.mark.parametrize("model", ["identical", "elevation", "cn0"])
 def test_position_error_covariance(model):
-    config = SolverConfig(weighting=WeightingConfig(model), residual_test=False, cn0_mask_dbhz=None, elevation_mask_deg=5.0)
+    config = SolverConfig(
+        weighting=WeightingConfig(model), residual_test=False, cn0_mask_dbhz=None, elevation_mask_deg=5.0
+    )
     truth = truth_ecef()
     s = sky(NAV, truth)
     assert len(s.prns) >= 6
@@ -53,9 +61,11 @@ def test_position_error_covariance(model):
 def test_position_noise_free_is_exact_and_dops():
     truth = truth_ecef()
     s = sky(NAV, truth)
-    fit = solve_position(_input(s, s.pseudorange_m), NAV.ionosphere, SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0))
+    fit = solve_position(
+        _input(s, s.pseudorange_m), NAV.ionosphere, SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0)
+    )
     np.testing.assert_allclose(fit.x, np.append(truth, 1500.0), atol=1e-3)
-    assert fit.dops.pdop ** 2 == pytest.approx(fit.dops.hdop ** 2 + fit.dops.vdop ** 2)
+    assert fit.dops.pdop**2 == pytest.approx(fit.dops.hdop**2 + fit.dops.vdop**2)
     assert fit.iterations > 3 and not fit.flagged
 
 
@@ -82,10 +92,15 @@ def test_residual_test_flags_and_excludes_a_blunder():
     assert fit.excluded == [s.prns[2]] and fit.status is Status.OK
     error = fit.x - np.append(truth, 1500.0)
     assert error @ np.linalg.solve(fit.covariance, error) < 23.5  # chi-square(4) 99.99 % quantile
-    kept = solve_position(_input(s, pseudorange), NAV.ionosphere, SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0))
+    kept = solve_position(
+        _input(s, pseudorange), NAV.ionosphere, SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0)
+    )
     assert s.prns[2] in kept.flagged and not kept.excluded and kept.status is Status.OK
-    rejected = solve_position(_input(s, pseudorange), NAV.ionosphere,
-                              SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0, reject_failed_test=True))
+    rejected = solve_position(
+        _input(s, pseudorange),
+        NAV.ionosphere,
+        SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=5.0, reject_failed_test=True),
+    )
     assert rejected.status is Status.RESIDUAL_TEST_FAILED
 
 

@@ -16,14 +16,49 @@ from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
 
 pytestmark = pytest.mark.real
 
-POCKETSDR_12MHZ = {5: (100, 478.3), 13: (-200, 511.8), 20: (-1300, 696.7), 15: (1700, 794.3), 30: (-1900, 402.4),
-                   11: (-3300, 938.1), 2: (-2700, 454.2), 18: (3200, 560.9), 29: (-2000, 773.6), 28: (2300, 368.6)}
-POCKETSDR_24MHZ = {32: (2250, None), 25: (250, None), 12: (-1750, None), 10: (-2000, None), 29: (3250, None),
-                   31: (2500, None), 23: (-3250, None), 24: (-2500, None)}
-CODC = {27: (-850, 626.1), 10: (800, 392.2), 8: (1550, 312.6), 4: (-1800, 666.0), 11: (3950, 330.2),
-        16: (-3000, 350.5), 7: (-1300, 559.6), 18: (-1200, 358.5), 1: (4150, 742.5)}
-IFEN = {3: (-1500, 303.1), 32: (1000, 970.9), 1: (500, 118.9), 23: (-4000, 385.9), 17: (-2000, 39.2),
-        19: (-1500, 478.7), 11: (2000, 914.4), 31: (-2000, 599.7)}
+POCKETSDR_12MHZ = {
+    5: (100, 478.3),
+    13: (-200, 511.8),
+    20: (-1300, 696.7),
+    15: (1700, 794.3),
+    30: (-1900, 402.4),
+    11: (-3300, 938.1),
+    2: (-2700, 454.2),
+    18: (3200, 560.9),
+    29: (-2000, 773.6),
+    28: (2300, 368.6),
+}
+POCKETSDR_24MHZ = {
+    32: (2250, None),
+    25: (250, None),
+    12: (-1750, None),
+    10: (-2000, None),
+    29: (3250, None),
+    31: (2500, None),
+    23: (-3250, None),
+    24: (-2500, None),
+}
+CODC = {
+    27: (-850, 626.1),
+    10: (800, 392.2),
+    8: (1550, 312.6),
+    4: (-1800, 666.0),
+    11: (3950, 330.2),
+    16: (-3000, 350.5),
+    7: (-1300, 559.6),
+    18: (-1200, 358.5),
+    1: (4150, 742.5),
+}
+IFEN = {
+    3: (-1500, 303.1),
+    32: (1000, 970.9),
+    1: (500, 118.9),
+    23: (-4000, 385.9),
+    17: (-2000, 39.2),
+    19: (-1500, 478.7),
+    11: (2000, 914.4),
+    31: (-2000, 599.7),
+}
 CTTC_PRNS = (29, 25, 31, 12, 2)
 
 
@@ -37,9 +72,13 @@ def check_listed(results, listed: dict, doppler_tolerance_hz: float = 500.0) -> 
     for prn, (doppler_hz, code_chips) in listed.items():
         r = by_prn[prn]
         assert r.detected, f"PRN {prn} not detected: metric {r.metric:.2f}, threshold {r.threshold:.2f}"
-        assert abs(r.doppler_hz - doppler_hz) <= doppler_tolerance_hz, f"PRN {prn}: {r.doppler_hz:.0f} Hz vs {doppler_hz}"
+        assert abs(r.doppler_hz - doppler_hz) <= doppler_tolerance_hz, (
+            f"PRN {prn}: {r.doppler_hz:.0f} Hz vs {doppler_hz}"
+        )
         if code_chips is not None:
-            assert chip_distance(r.code_phase_chips, code_chips) < 1.0, f"PRN {prn}: {r.code_phase_chips:.2f} vs {code_chips}"
+            assert chip_distance(r.code_phase_chips, code_chips) < 1.0, (
+                f"PRN {prn}: {r.code_phase_chips:.2f} vs {code_chips}"
+            )
 
 
 def test_pocketsdr_12mhz(shared_data):
@@ -85,7 +124,11 @@ def test_ifen_dual_streams_have_the_same_code_phases(shared_data):
         a, b = streams["ANT0-E1L1"][prn], streams["ANT1-E1L1"][prn]
         # One clock, one antenna through a splitter: the same delay within the refinement noise
         # (a tenth of a chip at 44 dB-Hz and more) and the same Doppler within a fifth of a bin.
-        assert chip_distance(a.code_phase_chips, b.code_phase_chips) < 0.1, (prn, a.code_phase_chips, b.code_phase_chips)
+        assert chip_distance(a.code_phase_chips, b.code_phase_chips) < 0.1, (
+            prn,
+            a.code_phase_chips,
+            b.code_phase_chips,
+        )
         assert abs(a.doppler_hz - b.doppler_hz) < 25.0, (prn, a.doppler_hz, b.doppler_hz)
 
 
@@ -94,7 +137,9 @@ def test_ifen_read_most_significant_first_gives_the_readme_dopplers(shared_data)
     metadata = shared_file(shared_data, "if/ion-ifen-dual/SX3_AltBOC_DualRF.smfx")
     data = shared_file(shared_data, "if/ion-ifen-dual/SX3_AltBOC_DualRF_Band1_FE0_ANT0_f1575420000.stream")
     settings = AcquisitionSettings(coherent_ms=4, noncoherent=10)
-    msb_first = acquire_source(open_if(data, fs_hz=20e6, if_hz=5000445.88565834, sample_format="2bit"), list(IFEN), settings)
+    msb_first = acquire_source(
+        open_if(data, fs_hz=20e6, if_hz=5000445.88565834, sample_format="2bit"), list(IFEN), settings
+    )
     check_listed(msb_first, IFEN)
     by_prn = {r.prn: r for r in acquire_source(open_if(metadata, stream="ANT0-E1L1"), list(IFEN), settings)}
     assert all(by_prn[r.prn].metric > r.metric for r in msb_first)

@@ -22,7 +22,7 @@ from indoorgnss.receiver.tracking import STATE_LOST, track
 
 pytestmark = pytest.mark.real
 
-GAP = 2 ** 20
+GAP = 2**20
 """Sample index near which the PocketSDR recordings lose samples (and at its multiples)."""
 
 RECORDINGS = [
@@ -39,11 +39,16 @@ def _open(shared_data, relative, options):
     return open_if(shared_file(shared_data, relative), **options)
 
 
-@pytest.mark.parametrize("relative, options, contiguous_s", RECORDINGS, ids=["pocketsdr-12MHz", "pocketsdr-24MHz", "codc"])
+@pytest.mark.parametrize(
+    "relative, options, contiguous_s", RECORDINGS, ids=["pocketsdr-12MHz", "pocketsdr-24MHz", "codc"]
+)
 def test_channels_hold_every_strong_satellite(shared_data, relative, options, contiguous_s):
     source = _open(shared_data, relative, options)
-    found = [r for r in acquire_source(source, settings=AcquisitionSettings(coherent_ms=2, noncoherent=10))
-             if r.detected and r.cn0_dbhz > 35.0]
+    found = [
+        r
+        for r in acquire_source(source, settings=AcquisitionSettings(coherent_ms=2, noncoherent=10))
+        if r.detected and r.cn0_dbhz > 35.0
+    ]
     assert len(found) >= 5
     tracks = track(source, None, None, found, duration_s=contiguous_s, reacquire=False)
     duration_ms = 1e3 * (contiguous_s if contiguous_s is not None else source.sample_count / source.fs_hz)
@@ -58,7 +63,9 @@ def test_channels_hold_every_strong_satellite(shared_data, relative, options, co
         assert abs(frame["doppler_hz"].iloc[-1] - result.doppler_hz) < 150.0, (result.prn, frame["doppler_hz"].iloc[-1])
 
 
-@pytest.mark.parametrize("relative, options", [r[:2] for r in RECORDINGS[:2]], ids=["pocketsdr-12MHz", "pocketsdr-24MHz"])
+@pytest.mark.parametrize(
+    "relative, options", [r[:2] for r in RECORDINGS[:2]], ids=["pocketsdr-12MHz", "pocketsdr-24MHz"]
+)
 def test_pocketsdr_recordings_drop_samples_every_2_20(shared_data, relative, options):
     """The code delays of all strong satellites, acquired on 10 ms ending 2 ms before and 10 ms starting 2 ms after sample 2^20
     (starts a whole number of ms apart), differ by one common amount: samples are missing there."""
@@ -67,12 +74,19 @@ def test_pocketsdr_recordings_drop_samples_every_2_20(shared_data, relative, opt
     settings = AcquisitionSettings(coherent_ms=1, noncoherent=10)
     before_start = GAP - 12 * ms
     after_start = GAP + 2 * ms
-    before = [r for r in acquire(source.read_samples(before_start, 10 * ms), fs, source.if_hz, settings=settings)
-              if r.detected and r.cn0_dbhz > 40.0]
+    before = [
+        r
+        for r in acquire(source.read_samples(before_start, 10 * ms), fs, source.if_hz, settings=settings)
+        if r.detected and r.cn0_dbhz > 40.0
+    ]
     assert len(before) >= 4
     windows_prns = [r.prn for r in before]
-    after = {r.prn: r for r in acquire(source.read_samples(after_start, 10 * ms), fs, source.if_hz, prns=windows_prns,
-                                       settings=settings)}
+    after = {
+        r.prn: r
+        for r in acquire(
+            source.read_samples(after_start, 10 * ms), fs, source.if_hz, prns=windows_prns, settings=settings
+        )
+    }
     # Code delay change (chips) per satellite, beyond the Doppler's code drift over 14 ms.
     jumps = np.array([((after[r.prn].code_phase_chips - r.code_phase_chips + 511.5) % 1023) - 511.5 for r in before])
     assert np.all(np.abs(jumps - np.median(jumps)) < 0.5), jumps

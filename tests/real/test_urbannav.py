@@ -22,15 +22,23 @@ FOLDER = "obs/urbannav-tst-20190428/"
 @pytest.fixture(scope="module")
 def data(shared_data):
     observations = read_rinex_obs(shared_file(shared_data, FOLDER + "COM3_190428_124409.obs"))
-    observations = observations[(observations.tow_s > 46700) & (observations.tow_s < 46820)]  # 2 minutes of the truth span
-    return observations, read_rinex_nav(shared_file(shared_data, FOLDER + "hksc1180.19n")), read_truth(shared_file(shared_data, FOLDER + "groundTruth_TST.csv"))
+    observations = observations[
+        (observations.tow_s > 46700) & (observations.tow_s < 46820)
+    ]  # 2 minutes of the truth span
+    return (
+        observations,
+        read_rinex_nav(shared_file(shared_data, FOLDER + "hksc1180.19n")),
+        read_truth(shared_file(shared_data, FOLDER + "groundTruth_TST.csv")),
+    )
 
 
 @pytest.mark.real
 @pytest.mark.parametrize("model", ["identical", "elevation", "cn0"])
 def test_slice_solutions(data, model):
     observations, navigation, truth = data
-    trajectory = solve_table(observations, navigation, SolverConfig(weighting=WeightingConfig(model), cn0_mask_dbhz=None), velocity=True)
+    trajectory = solve_table(
+        observations, navigation, SolverConfig(weighting=WeightingConfig(model), cn0_mask_dbhz=None), velocity=True
+    )
     result = evaluate(trajectory, truth)
     assert result.truth_epochs >= 115
     assert result.availability > 0.8

@@ -78,8 +78,9 @@ def test_assisted_window_finds_a_weak_signal_that_a_cold_search_misses():
     sat = TestSatellite(prn=17, doppler_hz=2345.0, code_phase_chips=612.4, cn0_dbhz=30.0, with_data=False)
     settings = AcquisitionSettings(coherent_ms=10, noncoherent=10)
     samples = synthesize_test_signal([sat], TestSignalConfig(seed=2), settings.duration_s + 1e-3)
-    window = AssistWindow(17, doppler_hz=2300.0, doppler_halfwidth_hz=100.0, code_phase_chips=611.0,
-                          code_halfwidth_chips=2.0)
+    window = AssistWindow(
+        17, doppler_hz=2300.0, doppler_halfwidth_hz=100.0, code_phase_chips=611.0, code_halfwidth_chips=2.0
+    )
     assisted = acquire(samples, FS_HZ, IF_HZ, settings=settings, windows=[window])[0]
     cold = acquire(samples, FS_HZ, IF_HZ, [17], settings)[0]
     assert assisted.cells < cold.cells / 1000

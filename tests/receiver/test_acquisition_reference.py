@@ -98,9 +98,7 @@ def _case_odd_step():
     config = TestSignalConfig(fs_hz=6.5e6, if_hz=-0.3e6, seed=6)
     satellites = [TestSatellite(2, 1234.0, 600.6, 43.0, 1.1), TestSatellite(31, -777.0, 5.5, 36.0, 2.2)]
     samples = synthesize_test_signal(satellites, config, 0.009)
-    settings = AcquisitionSettings(
-        coherent_ms=3, noncoherent=3, doppler_halfwidth_hz=1500.0, doppler_step_hz=300.0
-    )
+    settings = AcquisitionSettings(coherent_ms=3, noncoherent=3, doppler_halfwidth_hz=1500.0, doppler_step_hz=300.0)
     return samples, config, settings, dict(prns=[2, 31, 8])
 
 
@@ -113,7 +111,7 @@ CASES = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _run(name: str):
     """Both searches of one case (computed once per session)."""
     samples, config, settings, search = CASES[name]()

@@ -11,26 +11,49 @@ import pandas as pd
 import pytest
 
 from indoorgnss import _core
-from indoorgnss.receiver.acquisition_reference import ca_code
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.receiver.block_processing import (BlockConfig, PeriodTable, block_spans, correlate_segments, correlate_stream,
-                                                  estimate_blocks, grid_false_alarm_threshold, replica_open_loop)
+from indoorgnss.receiver.acquisition_reference import ca_code
+from indoorgnss.receiver.block_processing import (
+    BlockConfig,
+    block_spans,
+    correlate_segments,
+    correlate_stream,
+    estimate_blocks,
+    grid_false_alarm_threshold,
+    replica_open_loop,
+)
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
 FS = 5e6
 IF = 0.42e6
 
 
+def read(x):
+    """A reader (first, count) -> samples over the array x."""
+    return lambda first, count: x[first : first + count]
+
+
 def test_defaults_are_table_5_2_and_bad_values_are_refused():
     config = BlockConfig()
-    assert (config.coherent_s, config.doppler_span_hz, config.doppler_step_hz, config.code_span_chips,
-            config.code_step_chips) == (0.1, 10.0, 0.2, 0.24, 0.02)
+    assert (
+        config.coherent_s,
+        config.doppler_span_hz,
+        config.doppler_step_hz,
+        config.code_span_chips,
+        config.code_step_chips,
+    ) == (0.1, 10.0, 0.2, 0.24, 0.02)
     assert len(config.doppler_offsets_hz) == 101 and config.doppler_offsets_hz[0] == pytest.approx(-10.0)
     # 5-ms sub-blocks lose sinc²(10 Hz · 5 ms) = 0.036 dB at the grid's edge; 6 ms would lose 0.052 dB.
     assert config.subblock_periods == 5
     assert 10.5 < config.threshold() < 11.5
-    for bad in [dict(coherent_s=0.01), dict(coherent_s=0.6), dict(code_span_chips=1.0), dict(doppler_step_hz=0),
-                dict(rate_hz=0), dict(false_alarm_probability=1.0)]:
+    for bad in [
+        dict(coherent_s=0.01),
+        dict(coherent_s=0.6),
+        dict(code_span_chips=1.0),
+        dict(doppler_step_hz=0),
+        dict(rate_hz=0),
+        dict(false_alarm_probability=1.0),
+    ]:
         with pytest.raises(ConfigurationError):
             BlockConfig(**bad)
 
@@ -50,14 +73,18 @@ def test_comb_equals_direct_numpy_correlation():
     x = _signal([TestSatellite(9, 800.0, 200.3, 45.0)], 0.004, noise_seed=3)
     replica = replica_open_loop(9, 790.0, 200.1, FS, IF, x.size)
     config = BlockConfig(code_span_chips=0.1, code_step_chips=0.05)
-    out, = correlate_segments([x], 0, replica, 0, len(replica.start_sample), FS, config)
+    (out,) = correlate_segments([x], 0, replica, 0, len(replica.start_sample), FS, config)
     code = np.array(ca_code(9), dtype=np.float64)
     step = replica.code_rate_cps[0] / FS
     start = int(replica.start_sample[0])
     for k, epoch in enumerate(out.epoch_sample):
         n = np.arange(math.ceil(epoch), math.ceil(epoch) + out.samples[k])
         centre = epoch + (np.floor((n - epoch) * step) + 0.5) / step
-        cycles = (IF * n + (replica.carrier_freq_hz[0] - IF) * (centre - start)) / FS + replica.carrier_cycles[0] - IF * start / FS
+        cycles = (
+            (IF * n + (replica.carrier_freq_hz[0] - IF) * (centre - start)) / FS
+            + replica.carrier_cycles[0]
+            - IF * start / FS
+        )
         wiped = x[n].astype(np.complex128) * np.exp(-2j * np.pi * cycles)
         for j, delta in enumerate(out.offsets_chips):
             chips = np.floor((n - epoch) * step - delta).astype(int) % 1023
@@ -83,7 +110,9 @@ def test_blocks_sit_on_the_epoch_grid_and_skip_unusable_periods():
     usable = np.ones(2000, bool)
     usable[1000] = False
     spans = block_spans(mid, usable, BlockConfig())
-    assert np.allclose(spans.time_s, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9])
+    assert np.allclose(
+        spans.time_s, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9]
+    )
     assert set(spans.periods) == {100}
     start = block_spans(mid, usable, BlockConfig(coherent_s=0.04, rate_hz=25), from_start=True)
     assert start.first_period.iloc[0] == 0 and start.time_s.iloc[0] == pytest.approx(0.0123 + 0.02)
@@ -101,7 +130,6 @@ def tone_blocks():
         rover = _signal([TestSatellite(12, doppler + 2.3, delay + 0.07, cn0, -1.0)], seconds, noise_seed=12)
         replica = replica_open_loop(12, doppler - 4.0, delay, FS, IF, reference.size)
         config = BlockConfig(false_alarm_probability=1e-3)
-        read = lambda x: (lambda first, count: x[first:first + count])
         ref_table = correlate_stream(read(reference), replica, FS, config)
         rov_table = correlate_stream(read(rover), replica, FS, config)
         results[cn0] = estimate_blocks(rov_table, ref_table, replica, FS, config)
@@ -130,14 +158,24 @@ def test_weak_rover_is_still_detected_and_noise_is_not(tone_blocks):
     assert noise.detected.sum() <= 1  # pfa 1e-3 over 19 blocks: P(≥ 2) < 2e-4
 
 
-@pytest.mark.parametrize("coherent_s, code_step, pfa", [(0.1, 0.02, 0.01), (0.05, 0.05, 0.01), (0.2, 0.02, 0.01), (0.1, 0.02, 0.001)])
+@pytest.mark.parametrize(
+    "coherent_s, code_step, pfa", [(0.1, 0.02, 0.01), (0.05, 0.05, 0.01), (0.2, 0.02, 0.01), (0.1, 0.02, 0.001)]
+)
 def test_the_closed_form_threshold_matches_a_monte_carlo_of_the_grid(coherent_s, code_step, pfa):
     """The Rice/Pickands closed form against max(4000, 10/P_fa) noise blocks through the search (fitted
     tail, at least 10 exceedances at P_fa): within 0.3 of a level, i.e. a false-alarm probability within a
     factor e^0.3 = 1.35."""
     config = BlockConfig(coherent_s=coherent_s, code_step_chips=code_step, false_alarm_probability=pfa)
-    simulated = grid_false_alarm_threshold(coherent_s, config.doppler_span_hz, config.doppler_step_hz, config.code_span_chips,
-                                           code_step, config.subblock_periods, pfa, trials=max(4000, int(10 / pfa)))
+    simulated = grid_false_alarm_threshold(
+        coherent_s,
+        config.doppler_span_hz,
+        config.doppler_step_hz,
+        config.code_span_chips,
+        code_step,
+        config.subblock_periods,
+        pfa,
+        trials=max(4000, int(10 / pfa)),
+    )
     assert abs(config.threshold() - simulated) < 0.3, (config.threshold(), simulated)
 
 
@@ -148,7 +186,7 @@ class _ArraySource:
         self.samples, self.fs_hz, self.if_hz, self.sample_count = samples, FS, IF, samples.size
 
     def read_samples(self, first, count):
-        return self.samples[first:first + count]
+        return self.samples[first : first + count]
 
 
 def test_streamed_processing_equals_processing_at_once():
@@ -163,18 +201,24 @@ def test_streamed_processing_equals_processing_at_once():
     sats = [TestSatellite(12, 1500.0, 123.4, 50.0, 0.5), TestSatellite(5, -800.0, 700.1, 48.0, 1.0)]
     reference = _signal(sats, 2.5, noise_seed=21)
     rover = _signal([TestSatellite(12, 1502.0, 123.5, 35.0), TestSatellite(5, -801.0, 700.0, 30.0)], 2.5, noise_seed=22)
-    replicas = {s.prn: replica_open_loop(s.prn, s.doppler_hz + 3.0, s.code_phase_chips, FS, IF, reference.size) for s in sats}
+    replicas = {
+        s.prn: replica_open_loop(s.prn, s.doppler_hz + 3.0, s.code_phase_chips, FS, IF, reference.size) for s in sats
+    }
     config = BlockConfig(chunk_s=0.07, rate_hz=20.0)
     streamed = process_rover(_ArraySource(reference), _ArraySource(rover), replicas, config)
-    read = lambda x: (lambda first, count: x[first:first + count])
     at_once = []
     for replica in replicas.values():
         ref_table, rov_table = correlate_streams([read(reference), read(rover)], replica, FS, config)
         at_once.append(estimate_blocks(rov_table, ref_table, replica, FS, config))
     at_once = flag_cross_correlation(pd.concat(at_once, ignore_index=True), config)
     assert len(streamed) == len(at_once) == 2 * 47  # blocks every 50 ms, 100 ms long, in 2.5 s
-    pd.testing.assert_frame_equal(streamed.reset_index(drop=True), at_once.sort_values(["prn", "receiver_time_s"]).reset_index(drop=True),
-                                  check_exact=False, rtol=1e-4, atol=1e-3)
+    pd.testing.assert_frame_equal(
+        streamed.reset_index(drop=True),
+        at_once.sort_values(["prn", "receiver_time_s"]).reset_index(drop=True),
+        check_exact=False,
+        rtol=1e-4,
+        atol=1e-3,
+    )
 
 
 def test_cross_correlation_flag_names_the_strongest_audible_satellite_within_reach():
@@ -188,13 +232,21 @@ def test_cross_correlation_flag_names_the_strongest_audible_satellite_within_rea
     rows = []
     for epoch in range(40):
         for prn in rng.choice(np.arange(1, 33), size=rng.integers(1, 10), replace=False):
-            rows.append({"prn": int(prn), "receiver_time_s": 0.1 * epoch, "reference_doppler_hz": rng.uniform(-4000, 4000),
-                         "cn0_dbhz": np.nan if rng.random() < 0.1 else rng.uniform(10, 50)})
+            rows.append(
+                {
+                    "prn": int(prn),
+                    "receiver_time_s": 0.1 * epoch,
+                    "reference_doppler_hz": rng.uniform(-4000, 4000),
+                    "cn0_dbhz": np.nan if rng.random() < 0.1 else rng.uniform(10, 50),
+                }
+            )
     blocks = pd.DataFrame(rows).sample(frac=1.0, random_state=1).reset_index(drop=True)
     # Put some lines within reach: copy Dopplers across satellites of an epoch, shifted by whole kHz.
     for _, group in blocks.groupby("receiver_time_s"):
         if len(group) > 2:
-            blocks.loc[group.index[1], "reference_doppler_hz"] = blocks.loc[group.index[0], "reference_doppler_hz"] + 1000 + 30
+            blocks.loc[group.index[1], "reference_doppler_hz"] = (
+                blocks.loc[group.index[0], "reference_doppler_hz"] + 1000 + 30
+            )
     flagged = flag_cross_correlation(blocks, config)
     reach = config.doppler_span_hz + max(5 / config.coherent_s, 60)
     floor = GOLD_CROSS_CORRELATION_DB - 10 * np.log10(config.coherent_s)

@@ -43,7 +43,7 @@ def test_streaming_decoder_gives_the_ephemeris_and_the_time_of_every_bit(satelli
     soft = sat.bits.astype(float) * -1.0 + rng.normal(0.0, 0.3, sat.bits.size)  # inverted, noisy soft bits
     decoder = NavigationDecoder(sat.prn, simulator.gps_week)
     for start in range(0, soft.size, 77):  # arbitrary pieces
-        decoder.add_bits(soft[start:start + 77])
+        decoder.add_bits(soft[start : start + 77])
     assert decoder.inverted is True
     assert decoder.ephemeris is not None
     for name in ("toe_s", "sqrt_a_sqrtm", "e", "i0_rad", "af0_s", "iodc"):

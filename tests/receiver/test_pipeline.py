@@ -44,7 +44,9 @@ def test_pseudoranges_match_the_truth_within_the_code_loop_noise(simulated, run)
     truth = truth[truth.antenna == "reference"].copy()
     truth["t"] = np.round(truth.tow_s - truth.tow_s.min(), 3)  # the truth starts at the first sample
     observations = run.observations.assign(t=np.round(run.observations.receiver_time_s, 3))
-    merged = observations.merge(truth[["t", "prn", "pseudorange_m", "cn0_dbhz"]], on=["t", "prn"], suffixes=("", "_true"))
+    merged = observations.merge(
+        truth[["t", "prn", "pseudorange_m", "cn0_dbhz"]], on=["t", "prn"], suffixes=("", "_true")
+    )
     assert len(merged) == len(observations)
     difference = merged.pseudorange_m - merged.pseudorange_m_true
     errors = merged.assign(error=difference - difference.groupby(merged.t).transform("mean"))
@@ -61,8 +63,12 @@ def test_positions_are_within_metres_of_the_truth(simulated, run):
     assert len(solved) == len(run.pvt) > 50
     site = scenario.site
     truth = geodetic_to_ecef(math.radians(site.lat_deg), math.radians(site.lon_deg), site.height_m)
-    errors = np.array([np.linalg.norm(geodetic_to_ecef(math.radians(r.lat_deg), math.radians(r.lon_deg), r.height_m) - truth)
-                       for r in solved.itertuples()])
+    errors = np.array(
+        [
+            np.linalg.norm(geodetic_to_ecef(math.radians(r.lat_deg), math.radians(r.lon_deg), r.height_m) - truth)
+            for r in solved.itertuples()
+        ]
+    )
     assert np.median(errors) < 8.0 and errors.max() < 25.0, np.percentile(errors, [50, 95, 100])
     assert np.sqrt(np.mean(solved[["ve_mps", "vn_mps", "vu_mps"]].to_numpy() ** 2)) < 0.5  # static antenna
 
@@ -70,10 +76,31 @@ def test_positions_are_within_metres_of_the_truth(simulated, run):
 def test_track_command_writes_observations_rinex_pvt_and_plots(simulated, tmp_path):
     _, result = simulated
     out = tmp_path / "out"
-    outcome = CliRunner().invoke(main, ["track", str(result.files["metadata"]), "--stream", "reference", "--nav",
-                                        str(result.files["navigation"]), "--duration", "13", "--out", str(out)])
+    outcome = CliRunner().invoke(
+        main,
+        [
+            "track",
+            str(result.files["metadata"]),
+            "--stream",
+            "reference",
+            "--nav",
+            str(result.files["navigation"]),
+            "--duration",
+            "13",
+            "--out",
+            str(out),
+        ],
+    )
     assert outcome.exit_code == 0, outcome.output
-    for name in ("observations.csv", "observations.rnx", "pvt.csv", "pvt.kml", "pvt.geojson", "pvt.nmea", "acquisition.csv"):
+    for name in (
+        "observations.csv",
+        "observations.rnx",
+        "pvt.csv",
+        "pvt.kml",
+        "pvt.geojson",
+        "pvt.nmea",
+        "acquisition.csv",
+    ):
         assert (out / name).is_file(), name
     assert len(list(out.glob("tracking_PRN*.png"))) == len(result.prns)
     assert "epochs solved" in outcome.output

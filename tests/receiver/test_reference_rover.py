@@ -14,7 +14,6 @@ from click.testing import CliRunner
 from indoorgnss.cli import main
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
-from indoorgnss.io.rinex_obs import read_rinex_obs
 from indoorgnss.receiver.block_processing import BlockConfig
 from indoorgnss.receiver.reference_rover import run_reference_rover
 
@@ -36,12 +35,14 @@ def truth(simulated):
     table = pd.read_csv(result.files["truth_observations"])
     table["t"] = np.round(table.tow_s - table.tow_s.min(), 3)
     wide = table.pivot_table(index=["t", "prn"], columns="antenna", values=["doppler_hz", "pseudorange_m", "cn0_dbhz"])
-    return pd.DataFrame({
-        "true_f_rr": wide["doppler_hz"]["rover"] - wide["doppler_hz"]["reference"],
-        "true_code_m": wide["pseudorange_m"]["rover"] - wide["pseudorange_m"]["reference"],
-        "true_rover_pseudorange_m": wide["pseudorange_m"]["rover"],
-        "true_cn0": wide["cn0_dbhz"]["rover"],
-    }).reset_index()
+    return pd.DataFrame(
+        {
+            "true_f_rr": wide["doppler_hz"]["rover"] - wide["doppler_hz"]["reference"],
+            "true_code_m": wide["pseudorange_m"]["rover"] - wide["pseudorange_m"]["reference"],
+            "true_rover_pseudorange_m": wide["pseudorange_m"]["rover"],
+            "true_cn0": wide["cn0_dbhz"]["rover"],
+        }
+    ).reset_index()
 
 
 def cross_correlation_loss_db(other_cn0_dbhz) -> float:
@@ -79,8 +80,10 @@ def test_differential_doppler_and_code_delay_match_the_truth(rr_run, truth):
     for prn, rows in clean.groupby("prn"):
         n = len(rows)
         error_f = rows.differential_doppler_hz - rows.true_f_rr
-        sigma = np.hypot(np.sqrt(6 / (0.1**3 * 10 ** (rows.cn0_dbhz / 10))),
-                         np.sqrt(6 / (0.1**3 * 10 ** (rows.reference_cn0_dbhz / 10)))).mean() / (2 * math.pi)
+        sigma = np.hypot(
+            np.sqrt(6 / (0.1**3 * 10 ** (rows.cn0_dbhz / 10))),
+            np.sqrt(6 / (0.1**3 * 10 ** (rows.reference_cn0_dbhz / 10))),
+        ).mean() / (2 * math.pi)
         assert abs(error_f.mean()) < 4 * sigma / math.sqrt(n), (prn, error_f.mean(), sigma)
         assert error_f.std() < 1.5 * sigma, (prn, error_f.std(), sigma)
         error_m = rows.differential_code_m - rows.true_code_m
@@ -89,7 +92,12 @@ def test_differential_doppler_and_code_delay_match_the_truth(rr_run, truth):
         # correlators do: the estimate is C/(N0 + I0), between the truth and the truth less the loss.
         others = merged[(merged.prn != prn) & merged.t.isin(rows.t)].groupby("prn").true_cn0.mean()
         loss = cross_correlation_loss_db(others.to_numpy())
-        assert -loss - 0.5 < rows.cn0_dbhz.mean() - rows.true_cn0.mean() < 0.5, (prn, rows.cn0_dbhz.mean(), rows.true_cn0.mean(), loss)
+        assert -loss - 0.5 < rows.cn0_dbhz.mean() - rows.true_cn0.mean() < 0.5, (
+            prn,
+            rows.cn0_dbhz.mean(),
+            rows.true_cn0.mean(),
+            loss,
+        )
 
 
 def test_rover_pseudoranges_match_the_truth_after_the_common_clock(rr_run, truth):
@@ -104,14 +112,39 @@ def test_rover_pseudoranges_match_the_truth_after_the_common_clock(rr_run, truth
 def test_rr_command_writes_rover_observations_rinex_plots_and_reference_outputs(simulated, tmp_path):
     _, result = simulated
     out = tmp_path / "rr"
-    args = ["rr", "--metadata", str(result.files["metadata"]), "--reference-stream", "reference", "--rover-stream", "rover",
-            "--nav", str(result.files["navigation"]), "--duration", "8", "--out", str(out)]
+    args = [
+        "rr",
+        "--metadata",
+        str(result.files["metadata"]),
+        "--reference-stream",
+        "reference",
+        "--rover-stream",
+        "rover",
+        "--nav",
+        str(result.files["navigation"]),
+        "--duration",
+        "8",
+        "--out",
+        str(out),
+    ]
     outcome = CliRunner().invoke(main, args)
     assert outcome.exit_code == 0, outcome.output
     table = pd.read_csv(out / "rover_observations.csv")
-    assert {"gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock",
-            "differential_doppler_hz", "differential_code_chips", "differential_code_m", "reference_cn0_dbhz",
-            "detected"} <= set(table.columns)
+    assert {
+        "gps_week",
+        "tow_s",
+        "prn",
+        "pseudorange_m",
+        "doppler_hz",
+        "carrier_cycles",
+        "cn0_dbhz",
+        "lock",
+        "differential_doppler_hz",
+        "differential_code_chips",
+        "differential_code_m",
+        "reference_cn0_dbhz",
+        "detected",
+    } <= set(table.columns)
     assert (out / "reference" / "observations.csv").exists() and list(out.glob("rr_PRN*.png"))
     assert len(list(out.glob("rr_PRN*.png"))) == table.prn.nunique()
 

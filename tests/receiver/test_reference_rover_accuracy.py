@@ -83,12 +83,17 @@ def blocks(recordings, run):
     for prn, rows in run.blocks.groupby("prn"):
         t = rows.receiver_time_s.to_numpy()
 
-        def at(antenna, column):
+        def at(antenna, column, prn=prn, t=t):
             mine = truth[(truth.prn == prn) & (truth.antenna == antenna)].sort_values("t")
             return np.interp(t, mine.t, mine[column])
 
-        parts.append(rows.assign(truth_cn0=at("rover", "cn0_dbhz"), truth_reference_cn0=at("reference", "cn0_dbhz"),
-                                 truth_f_rr=at("rover", "doppler_hz") - at("reference", "doppler_hz")))
+        parts.append(
+            rows.assign(
+                truth_cn0=at("rover", "cn0_dbhz"),
+                truth_reference_cn0=at("reference", "cn0_dbhz"),
+                truth_f_rr=at("rover", "doppler_hz") - at("reference", "doppler_hz"),
+            )
+        )
     table = pd.concat(parts)
     table["error_hz"] = table.differential_doppler_hz - table.truth_f_rr
     table["sigma_hz"] = np.hypot(crb_hz(table.truth_cn0), crb_hz(table.truth_reference_cn0))
@@ -106,7 +111,9 @@ def checked(blocks):
 def test_every_block_well_above_the_threshold_is_detected(blocks, checked):
     inside = blocks[blocks.truth_cn0.between(*CN0_RANGE_DBHZ)]
     assert inside.prn.nunique() >= 6 and len(checked) >= 250, (inside.prn.unique(), len(checked))
-    assert inside.detected.all(), inside[~inside.detected][["prn", "receiver_time_s", "truth_cn0", "detection_statistic"]]
+    assert inside.detected.all(), inside[~inside.detected][
+        ["prn", "receiver_time_s", "truth_cn0", "detection_statistic"]
+    ]
 
 
 def test_the_scatter_of_f_rr_follows_the_two_antenna_cramer_rao_bound(checked):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from indoorgnss import _core
+from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 from indoorgnss.receiver.tracking import STATE_LOST, STATE_PLL, TrackingConfig, new_channel, records_to_frame, track
 from indoorgnss.sim.paths import CHIPS_PER_BIT, PathTrack, amplitude_for_cn0, synthesize
@@ -25,7 +26,7 @@ L1 = 1575.42e6
 
 def _run(samples, doppler, delay, config=TrackingConfig(), block=250_000):
     channel = new_channel(PRN, FS, IF, doppler, delay, config)
-    columns = [channel.process(samples[a:a + block], a) for a in range(0, samples.size, block)]
+    columns = [channel.process(samples[a : a + block], a) for a in range(0, samples.size, block)]
     return records_to_frame(PRN, columns, FS), channel
 
 
@@ -67,7 +68,7 @@ def test_config_defaults_are_table_5_1_and_match_rust():
     c = TrackingConfig()
     assert (c.fll_order, c.fll_bandwidth_hz, c.pll_order, c.pll_bandwidth_hz, c.coherent_ms) == (2, 8.0, 3, 15.0, 20)
     assert c.to_core() == _core.tracking_default_config()
-    with pytest.raises(Exception):
+    with pytest.raises(ConfigurationError, match="pll_order must be 1 to 3"):
         new_channel(PRN, FS, IF, 0.0, 0.0, TrackingConfig(pll_order=4))
 
 
@@ -115,8 +116,10 @@ def test_doppler_jitter_against_equation_3_5_and_cn0_estimate(cn0):
     bd = _core.pll_doppler_bandwidth(3, 15.0, 0.02)
     predicted = _core.doppler_std_eq_3_5_hz(bd, 0.02, cn0)
     ratio = np.std(error) / predicted
-    print(f"C/N0 {cn0}: Doppler std {np.std(error):.3f} Hz, Eq 3-5 {predicted:.3f} Hz (B_d {bd:.1f} Hz), ratio {ratio:.3f}; "
-          f"C/N0 estimate {steady['cn0_dbhz'].mean():.2f} dB-Hz")
+    print(
+        f"C/N0 {cn0}: Doppler std {np.std(error):.3f} Hz, Eq 3-5 {predicted:.3f} Hz (B_d {bd:.1f} Hz), ratio {ratio:.3f}; "
+        f"C/N0 estimate {steady['cn0_dbhz'].mean():.2f} dB-Hz"
+    )
     assert 0.8 < ratio < 1.2
     assert abs(steady["cn0_dbhz"].mean() - cn0) < 1.0
 
@@ -151,7 +154,9 @@ def test_track_front_with_acquisition_and_reacquisition_after_a_gap():
     # 45 dB-Hz, the signal gone from 2.0 to 3.0 s: the channel declares loss of lock, an assisted search
     # finds the signal again and the channel returns to PLL.
     samples, truth = _path(-1500.0, 250.5, lambda t: np.where((t > 2.0) & (t < 3.0), np.nan, 45.0), 6.0)
-    results = acquire(samples[: int(0.01 * FS)], FS, IF, prns=[PRN, 12], settings=AcquisitionSettings(doppler_halfwidth_hz=5000))
+    results = acquire(
+        samples[: int(0.01 * FS)], FS, IF, prns=[PRN, 12], settings=AcquisitionSettings(doppler_halfwidth_hz=5000)
+    )
     detected = [r for r in results if r.detected]
     assert [r.prn for r in detected] == [PRN]
     frames = track(samples, FS, IF, results, None, TrackingConfig())
@@ -178,16 +183,25 @@ class _GapSource:
         self.sample_count = int(duration_s * FS)
         self.edges = [int(gap[0] * FS), int(gap[1] * FS)]
         # The same code phase at gap[0] with either Doppler: code_chips(t) = −delay + 1.023e6·(1 + f/L1)·t.
-        self.satellites = [[TestSatellite(PRN, before, delay, 45.0, 0.4)], [],
-                           [TestSatellite(PRN, after, delay + (after - before) / L1 * 1.023e6 * gap[0], 45.0, 1.1)]]
-        self.truth = lambda s: np.where(s < self.edges[0], -delay + 1.023e6 * (1 + before / L1) * s / FS,
-                                        -self.satellites[2][0].code_phase_chips + 1.023e6 * (1 + after / L1) * s / FS)
+        self.satellites = [
+            [TestSatellite(PRN, before, delay, 45.0, 0.4)],
+            [],
+            [TestSatellite(PRN, after, delay + (after - before) / L1 * 1.023e6 * gap[0], 45.0, 1.1)],
+        ]
+        self.truth = lambda s: np.where(
+            s < self.edges[0],
+            -delay + 1.023e6 * (1 + before / L1) * s / FS,
+            -self.satellites[2][0].code_phase_chips + 1.023e6 * (1 + after / L1) * s / FS,
+        )
 
     def read_samples(self, first, count):
         count = min(count, self.sample_count - first)
         bounds = [first, *[min(max(e, first), first + count) for e in self.edges], first + count]
-        pieces = [synthesize_test_signal(sats, TestSignalConfig(fs_hz=FS, if_hz=IF, seed=5), (b - a) / FS, first_sample=a)
-                  for sats, a, b in zip(self.satellites, bounds, bounds[1:]) if b > a]
+        pieces = [
+            synthesize_test_signal(sats, TestSignalConfig(fs_hz=FS, if_hz=IF, seed=5), (b - a) / FS, first_sample=a)
+            for sats, a, b in zip(self.satellites, bounds, bounds[1:])
+            if b > a
+        ]
         return np.concatenate(pieces).astype(np.complex64)
 
 
@@ -198,7 +212,13 @@ def test_reacquisition_after_a_long_gap_widens_the_search_with_the_outage():
     # finds the signal and the channel locks again (a search held at ±5 chips around the prediction from
     # the NCOs at the loss never did).
     source = _GapSource(-1500.0, -1100.0, 250.5, (3.0, 28.0), 33.0)
-    results = acquire(source.read_samples(0, int(0.01 * FS)), FS, IF, prns=[PRN], settings=AcquisitionSettings(doppler_halfwidth_hz=5000))
+    results = acquire(
+        source.read_samples(0, int(0.01 * FS)),
+        FS,
+        IF,
+        prns=[PRN],
+        settings=AcquisitionSettings(doppler_halfwidth_hz=5000),
+    )
     assert results[0].detected
     frame = track(source, None, None, results)[PRN]
     t = frame["time_s"].to_numpy()

@@ -61,12 +61,16 @@ def test_open_sky_shape():
 # ---------------------------------------------------------------- environments
 
 
-@pytest.mark.parametrize("name, mean_db", [("outdoor", 0.0), ("residential", 7.0), ("basement", 16.0), ("concrete", 25.0)])
+@pytest.mark.parametrize(
+    "name, mean_db", [("outdoor", 0.0), ("residential", 7.0), ("basement", 16.0), ("concrete", 25.0)]
+)
 def test_insertion_loss_mean_and_spread(name, mean_db):
     env = ENVIRONMENTS[name]
     assert env.insertion_loss_db == pytest.approx(mean_db)
     n = 2000
-    losses = np.array([make_channel(name, 1 + i % 32, 120.0, 40.0, seed=i // 32, antenna_id=1).insertion_loss_db for i in range(n)])
+    losses = np.array(
+        [make_channel(name, 1 + i % 32, 120.0, 40.0, seed=i // 32, antenna_id=1).insertion_loss_db for i in range(n)]
+    )
     spread = env.insertion_loss_spread_db
     if spread == 0:
         assert np.all(losses == mean_db)
@@ -127,8 +131,14 @@ def test_scatterer_field_geometry():
     assert np.mean(near_horizon) > 0.65
     assert np.mean(near_satellite) > 0.3
     sat = channel.satellite_direction_enu
-    np.testing.assert_allclose(sat, [np.cos(np.radians(35)) * np.sin(np.radians(200)), np.cos(np.radians(35)) * np.cos(np.radians(200)),
-                                     np.sin(np.radians(35))])
+    np.testing.assert_allclose(
+        sat,
+        [
+            np.cos(np.radians(35)) * np.sin(np.radians(200)),
+            np.cos(np.radians(35)) * np.cos(np.radians(200)),
+            np.sin(np.radians(35)),
+        ],
+    )
 
 
 # ---------------------------------------------------------------- static, moving, turntable
@@ -176,8 +186,8 @@ def test_turntable_gain_is_periodic():
     tr = simulate_motion(model, 45.0)  # period 15 s
     gain = channel.direct_gain(tr.position_enu_m)
     period = int(15.0 * 100)
-    np.testing.assert_allclose(gain[period:2 * period], gain[:period], atol=1e-9)
-    np.testing.assert_allclose(gain[2 * period:3 * period], gain[:period], atol=1e-9)
+    np.testing.assert_allclose(gain[period : 2 * period], gain[:period], atol=1e-9)
+    np.testing.assert_allclose(gain[2 * period : 3 * period], gain[:period], atol=1e-9)
     assert np.ptp(np.abs(gain)) > 0.1  # it does fade along the circle
 
 
@@ -248,11 +258,24 @@ def test_channel_is_deterministic_for_its_arguments():
     b = make_channel("basement", 7, 100.0, 30.0, seed=11, antenna_id=1)
     np.testing.assert_array_equal(a.direct_gain(positions), b.direct_gain(positions))
     assert a.insertion_loss_db == b.insertion_loss_db and a.nlos_excess_delay_m == b.nlos_excess_delay_m
-    for other in (make_channel("basement", 7, 100.0, 30.0, seed=12, antenna_id=1),
-                  make_channel("basement", 8, 100.0, 30.0, seed=11, antenna_id=1),
-                  make_channel("basement", 7, 100.0, 30.0, seed=11, antenna_id=0)):
+    for other in (
+        make_channel("basement", 7, 100.0, 30.0, seed=12, antenna_id=1),
+        make_channel("basement", 8, 100.0, 30.0, seed=11, antenna_id=1),
+        make_channel("basement", 7, 100.0, 30.0, seed=11, antenna_id=0),
+    ):
         assert not np.allclose(other.direct_gain(positions), a.direct_gain(positions))
-    custom = Environment(name="basement", insertion_loss_db=16.0, insertion_loss_spread_db=1.5, rician_k_db=3.0, scatterer_count=32,
-                         blocked_probability=0.15, nlos_probability=0.5, nlos_excess_delay_m=(3.0, 25.0), nlos_relative_power_db=-4.0)
+    custom = Environment(
+        name="basement",
+        insertion_loss_db=16.0,
+        insertion_loss_spread_db=1.5,
+        rician_k_db=3.0,
+        scatterer_count=32,
+        blocked_probability=0.15,
+        nlos_probability=0.5,
+        nlos_excess_delay_m=(3.0, 25.0),
+        nlos_relative_power_db=-4.0,
+    )
     assert custom == ENVIRONMENTS["basement"]
-    np.testing.assert_array_equal(make_channel(custom, 7, 100.0, 30.0, seed=11).direct_gain(positions), a.direct_gain(positions))
+    np.testing.assert_array_equal(
+        make_channel(custom, 7, 100.0, 30.0, seed=11).direct_gain(positions), a.direct_gain(positions)
+    )

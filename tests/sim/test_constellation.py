@@ -57,7 +57,7 @@ def test_semi_major_axis_and_inclination_from_orbit_positions():
             assert np.linalg.norm(state.position_m) == pytest.approx(NOMINAL_SEMI_MAJOR_AXIS_M, abs=1e-3)
             assert state.clock_bias_s == 0.0
         for plane in range(6):
-            normal, residual_m, _ = _plane_normal(ephemerides[4 * plane:4 * plane + 4], WEEK, TOW + offset)
+            normal, residual_m, _ = _plane_normal(ephemerides[4 * plane : 4 * plane + 4], WEEK, TOW + offset)
             assert residual_m < 1e-3
             assert math.degrees(math.acos(normal[2])) == pytest.approx(55.0, abs=1e-9)
 
@@ -66,7 +66,7 @@ def test_six_planes_sixty_degrees_apart_four_satellites_each():
     ephemerides = nominal_constellation(WEEK, TOW)
     nodes, phases = [], []
     for plane in range(6):
-        normal, _, r = _plane_normal(ephemerides[4 * plane:4 * plane + 4], WEEK, TOW)
+        normal, _, r = _plane_normal(ephemerides[4 * plane : 4 * plane + 4], WEEK, TOW)
         node = np.cross([0.0, 0.0, 1.0], normal)
         node /= np.linalg.norm(node)
         nodes.append(math.degrees(math.atan2(node[1], node[0])))

@@ -36,7 +36,9 @@ def body_rate_from_matrices(trajectory):
     formula. Returns (estimate, reference), each (n-1, 3)."""
     r = trajectory.rotation_body_to_level()
     rel = np.einsum("nji,njk->nik", r[:-1], r[1:])
-    vec = 0.5 * np.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], axis=1)
+    vec = 0.5 * np.stack(
+        [rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], axis=1
+    )
     sin = np.linalg.norm(vec, axis=1, keepdims=True)
     angle = np.arcsin(np.clip(sin, 0, 1))
     scale = np.where(sin > 1e-15, angle / np.maximum(sin, 1e-300), 1.0)
@@ -56,10 +58,20 @@ def test_attitude_convention_axes():
     assert r[2, 1] > 0
     r = body_to_level_matrix([np.radians(10), 0.0, 0.0])
     assert r[2, 0] < 0  # the right (x) axis dips
+
     # R3(yaw) R1(-pitch) R2(-roll) with frame rotations, multiplied by hand here.
-    def r1(a): c, s = np.cos(a), np.sin(a); return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
-    def r2(a): c, s = np.cos(a), np.sin(a); return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
-    def r3(a): c, s = np.cos(a), np.sin(a); return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+    def r1(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
+
+    def r2(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+
+    def r3(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+
     roll, pitch, yaw = 0.2, -0.3, 2.5
     np.testing.assert_allclose(body_to_level_matrix([roll, pitch, yaw]), r3(yaw) @ r1(-pitch) @ r2(-roll), atol=1e-12)
 
@@ -69,7 +81,9 @@ def test_attitude_round_trip_and_rates():
     att = np.column_stack([rng.uniform(-1, 1, 50), rng.uniform(-1.2, 1.2, 50), rng.uniform(-3, 3, 50)])
     np.testing.assert_allclose(attitude_from_matrix(body_to_level_matrix(att)), att, atol=1e-12)
     rates = rng.normal(size=(50, 3))
-    np.testing.assert_allclose(euler_rates_from_body_rate(att, body_rate_from_euler_rates(att, rates)), rates, atol=1e-10)
+    np.testing.assert_allclose(
+        euler_rates_from_body_rate(att, body_rate_from_euler_rates(att, rates)), rates, atol=1e-10
+    )
 
 
 # ---------------------------------------------------------------- static
@@ -86,11 +100,18 @@ def test_static_is_static():
 # ---------------------------------------------------------------- turntable
 
 
-@pytest.mark.parametrize("radius, turns_per_min, clockwise", [(0.36, 2.0, False), (0.51, 15.0, True), (0.36, 1.0, True)])
+@pytest.mark.parametrize(
+    "radius, turns_per_min, clockwise", [(0.36, 2.0, False), (0.51, 15.0, True), (0.36, 1.0, True)]
+)
 def test_turntable_exact(radius, turns_per_min, clockwise):
     centre = (12.0, -4.0, -2.5)
-    model = TurntableMotion(radius_m=radius, rate_turns_per_min=turns_per_min, center_enu_m=centre, initial_angle_deg=40.0,
-                            clockwise=clockwise)
+    model = TurntableMotion(
+        radius_m=radius,
+        rate_turns_per_min=turns_per_min,
+        center_enu_m=centre,
+        initial_angle_deg=40.0,
+        clockwise=clockwise,
+    )
     period = 60.0 / turns_per_min
     tr = simulate_motion(model, 2 * period)
     rel = tr.position_enu_m - np.array(centre)
@@ -116,8 +137,11 @@ def test_turntable_exact(radius, turns_per_min, clockwise):
     # derivatives consistent
     omega = 2 * np.pi * turns_per_min / 60
     # central differences err by about h^2/6 times the third derivative (speed * omega^2)
-    np.testing.assert_allclose(numeric_derivative(tr.position_enu_m, tr.t_s)[1:-1], tr.velocity_enu_mps[1:-1],
-                               atol=speed * omega**2 / RATE_HZ**2 / 3)
+    np.testing.assert_allclose(
+        numeric_derivative(tr.position_enu_m, tr.t_s)[1:-1],
+        tr.velocity_enu_mps[1:-1],
+        atol=speed * omega**2 / RATE_HZ**2 / 3,
+    )
     np.testing.assert_allclose(*body_rate_from_matrices(tr), atol=1e-9)
 
 
@@ -133,12 +157,16 @@ def test_turntable_period_from_table_4_1():
 
 def square_walk():
     return PedestrianMotion(
-        start_enu_m=(5.0, 5.0, -2.0), initial_pause_s=10.0,
-        waypoints=[Waypoint(east_m=15.0, north_m=5.0, up_m=-2.0, speed_mps=1.4, pause_s=8.0),
-                   Waypoint(east_m=15.0, north_m=15.0, up_m=-2.0, speed_mps=1.2),
-                   Waypoint(east_m=5.0, north_m=15.0, up_m=-2.0, speed_mps=1.0, pause_s=6.0),
-                   Waypoint(east_m=5.0, north_m=5.0, up_m=-2.0, speed_mps=0.8)],
-        antenna_height_m=1.2)
+        start_enu_m=(5.0, 5.0, -2.0),
+        initial_pause_s=10.0,
+        waypoints=[
+            Waypoint(east_m=15.0, north_m=5.0, up_m=-2.0, speed_mps=1.4, pause_s=8.0),
+            Waypoint(east_m=15.0, north_m=15.0, up_m=-2.0, speed_mps=1.2),
+            Waypoint(east_m=5.0, north_m=15.0, up_m=-2.0, speed_mps=1.0, pause_s=6.0),
+            Waypoint(east_m=5.0, north_m=5.0, up_m=-2.0, speed_mps=0.8),
+        ],
+        antenna_height_m=1.2,
+    )
 
 
 def schedule(model):
@@ -172,14 +200,14 @@ def test_pedestrian_schedule_pauses_and_speeds():
             assert np.abs(tr.velocity_enu_mps[hold]).max() < 1e-9
     # cruise speed in the middle of each long leg equals the waypoint's speed
     previous_end = model.initial_pause_s
-    for arrival, pause, where, speed in plan:
+    for arrival, pause, _where, speed in plan:
         middle = 0.5 * (previous_end + arrival)
         if arrival - previous_end > model.smoothing_s + 0.1:
             assert tr.speed_mps[int(round(middle * RATE_HZ))] == pytest.approx(speed, rel=1e-9)
         previous_end = arrival + pause
     # after the last waypoint the walker stays there
     np.testing.assert_allclose(tr.position_enu_m[-1], plan[-1][2], atol=1e-9)
-    assert tr.speed_mps[-int(5 * RATE_HZ):].max() < 1e-12
+    assert tr.speed_mps[-int(5 * RATE_HZ) :].max() < 1e-12
 
 
 def test_pedestrian_accelerations_bounded_and_derivatives_consistent():
@@ -228,11 +256,17 @@ def test_pedestrian_heading_follows_path_and_sways():
 
 
 def test_pedestrian_bob_and_no_waypoints():
-    model = PedestrianMotion(initial_pause_s=2.0, waypoints=[Waypoint(north_m=20.0, speed_mps=1.5)], bob_amplitude_m=0.02)
+    model = PedestrianMotion(
+        initial_pause_s=2.0, waypoints=[Waypoint(north_m=20.0, speed_mps=1.5)], bob_amplitude_m=0.02
+    )
     tr = simulate_motion(model, 20.0)
     # bob: third derivative b (2 pi f)^3 = 29 m/s^3, fourth 326 m/s^4; finite-difference error h^2/6 of those
-    np.testing.assert_allclose(numeric_derivative(tr.position_enu_m, tr.t_s)[1:-1], tr.velocity_enu_mps[1:-1], atol=1e-3)
-    np.testing.assert_allclose(numeric_derivative(tr.velocity_enu_mps, tr.t_s)[1:-1], tr.acceleration_enu_mps2[1:-1], atol=1e-2)
+    np.testing.assert_allclose(
+        numeric_derivative(tr.position_enu_m, tr.t_s)[1:-1], tr.velocity_enu_mps[1:-1], atol=1e-3
+    )
+    np.testing.assert_allclose(
+        numeric_derivative(tr.velocity_enu_mps, tr.t_s)[1:-1], tr.acceleration_enu_mps2[1:-1], atol=1e-2
+    )
     assert 0.015 < tr.position_enu_m[:, 2].max() <= 0.02 + 1e-12
     still = simulate_motion(PedestrianMotion(start_enu_m=(1.0, 2.0, 0.0)), 3.0)
     np.testing.assert_allclose(still.position_enu_m, np.tile([1.0, 2.0, 0.0], (301, 1)))
@@ -262,7 +296,9 @@ def test_trajectory_file(tmp_path):
     lat = origin[0] + np.degrees(enu[:, 1] / 6_365_000.0)  # approximate, compared through llh_to_enu below
     lon = np.full_like(t, origin[1])
     hgt = np.full_like(t, origin[2])
-    lines = ["gps_week,tow_s,lat_deg,lon_deg,height_m"] + [f"2100,{1000 + a:.3f},{b:.12f},{c:.12f},{d:.4f}" for a, b, c, d in zip(t, lat, lon, hgt)]
+    lines = ["gps_week,tow_s,lat_deg,lon_deg,height_m"] + [
+        f"2100,{1000 + a:.3f},{b:.12f},{c:.12f},{d:.4f}" for a, b, c, d in zip(t, lat, lon, hgt)
+    ]
     path = tmp_path / "walk.csv"
     path.write_text("\n".join(lines) + "\n")
     tr = simulate_motion(TrajectoryFileMotion(path=path), 15.0, origin_llh=origin)
@@ -304,12 +340,23 @@ def test_to_table_round_trips_through_a_trajectory_file(tmp_path):
     model = TurntableMotion(radius_m=0.51, rate_turns_per_min=8.0, center_enu_m=(3.0, 4.0, -1.0))
     tr = simulate_motion(model, 10.0, rate_hz=20.0)
     table = tr.to_table(origin, gps_week=2200, start_tow_s=604795.0)
-    assert list(table.columns[:8]) == ["gps_week", "tow_s", "lat_deg", "lon_deg", "height_m", "ve_mps", "vn_mps", "vu_mps"]
+    assert list(table.columns[:8]) == [
+        "gps_week",
+        "tow_s",
+        "lat_deg",
+        "lon_deg",
+        "height_m",
+        "ve_mps",
+        "vn_mps",
+        "vu_mps",
+    ]
     assert table["gps_week"].iloc[0] == 2200 and table["gps_week"].iloc[-1] == 2201  # week rollover
     path = tmp_path / "turntable.csv"
     table.to_csv(path, index=False, float_format="%.12f")
     again = simulate_motion(TrajectoryFileMotion(path=path), 9.0, rate_hz=20.0, origin_llh=origin)
     np.testing.assert_allclose(again.position_enu_m, tr.position_enu_m[:181], atol=1e-5)
     np.testing.assert_allclose(again.velocity_enu_mps, tr.velocity_enu_mps[:181], atol=1e-4)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (again.attitude_rad[:, 2] - tr.attitude_rad[:181, 2]))), 0.0, atol=1e-6)
+    np.testing.assert_allclose(
+        np.angle(np.exp(1j * (again.attitude_rad[:, 2] - tr.attitude_rad[:181, 2]))), 0.0, atol=1e-6
+    )
     np.testing.assert_allclose(again.angular_rate_body_radps, tr.angular_rate_body_radps[:181], atol=1e-4)

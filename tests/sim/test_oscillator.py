@@ -19,7 +19,7 @@ def test_increment_variance_matches_random_walk():
     drift = clock_errors(t, config, seed=7).drift_s_per_s
     increments = np.diff(drift)
     q = (0.2e-9) ** 2
-    ratio = np.sum(increments ** 2) / (q * tau)  # chi-square with n degrees of freedom (zero-mean increments)
+    ratio = np.sum(increments**2) / (q * tau)  # chi-square with n degrees of freedom (zero-mean increments)
     low, high = stats.chi2.ppf([0.0005, 0.9995], n)
     assert low < ratio < high
 
@@ -35,7 +35,7 @@ def test_allan_deviation_of_random_walk_fm():
         t = np.arange(0.0, 4000.0 + tau / 2, tau)
         x = clock_errors(t, config, seed=seed).bias_s
         second_difference = x[2:] - 2 * x[1:-1] + x[:-2]
-        estimates.append(np.mean(second_difference ** 2) / (2 * tau ** 2))
+        estimates.append(np.mean(second_difference**2) / (2 * tau**2))
     avar = np.mean(estimates)
     expected = q * tau / 3
     # 20 runs x ~400 / 3 non-overlapping-equivalent dof for RWFM: relative sigma ~ sqrt(2 / 2600) = 2.8 %.
@@ -47,7 +47,9 @@ def test_bias_is_integral_of_drift():
     t = np.linspace(0.0, 30.0, 30001)
     errors = clock_errors(t, config, seed=3)
     assert errors.bias_s[0] == pytest.approx(2e-4, abs=1e-18)
-    trapezoid = np.concatenate([[0.0], np.cumsum(0.5 * (errors.drift_s_per_s[1:] + errors.drift_s_per_s[:-1]) * np.diff(t))])
+    trapezoid = np.concatenate(
+        [[0.0], np.cumsum(0.5 * (errors.drift_s_per_s[1:] + errors.drift_s_per_s[:-1]) * np.diff(t))]
+    )
     np.testing.assert_allclose(errors.bias_s - 2e-4, trapezoid, rtol=0, atol=1e-15)
     # offset dominates: 0.5 ppm over 30 s = 15 us
     assert errors.bias_s[-1] - 2e-4 == pytest.approx(15e-6, rel=0.01)

@@ -31,8 +31,18 @@ def test_constant_doppler_path_equals_the_tone_generator():
     path = constant_doppler_track(7, doppler, delay, amplitude, 0.02, carrier_phase_cycles=phase_cycles)
     ours = synthesize([path], FS_HZ, IF_HZ, 0.0, 1, count=90_000)
     tone = _core.synthesize_tone(
-        np.array([7], np.uint8), np.array([doppler]), np.array([delay]), np.array([cn0]),
-        np.array([2 * np.pi * phase_cycles]), np.array([False]), FS_HZ, IF_HZ, 0.0, 1, 0, 90_000,
+        np.array([7], np.uint8),
+        np.array([doppler]),
+        np.array([delay]),
+        np.array([cn0]),
+        np.array([2 * np.pi * phase_cycles]),
+        np.array([False]),
+        FS_HZ,
+        IF_HZ,
+        0.0,
+        1,
+        0,
+        90_000,
     )
     assert ours.dtype == np.complex64 and ours.shape == (90_000,)
     assert np.max(np.abs(ours - tone)) < 1e-5 * amplitude
@@ -43,17 +53,28 @@ def test_pieces_equal_the_whole_and_streams_differ():
     t = np.arange(60) * 1e-3
     carrier = 900.0 * t + 20.0 * t**2
     path = PathTrack(
-        prn=11, code_chips=1.023e6 * t + carrier / 1540.0 + 5000.0, carrier_cycles=carrier,
-        amplitude=np.full(60, 0.08, np.float32), bits=np.where(rng.random(6) < 0.5, 1, -1),
-        bits_first_index=int(5000.0 // CHIPS_PER_BIT), t0_s=0.0005,
+        prn=11,
+        code_chips=1.023e6 * t + carrier / 1540.0 + 5000.0,
+        carrier_cycles=carrier,
+        amplitude=np.full(60, 0.08, np.float32),
+        bits=np.where(rng.random(6) < 0.5, 1, -1),
+        bits_first_index=int(5000.0 // CHIPS_PER_BIT),
+        t0_s=0.0005,
     )
     whole = synthesize([path], FS_HZ, IF_HZ, 1.0, 5, 2, 0, 250_000)
-    pieces = np.concatenate([synthesize([path], FS_HZ, IF_HZ, 1.0, 5, 2, a, b - a) for a, b in [(0, 3), (3, 77_777), (77_777, 250_000)]])
+    pieces = np.concatenate(
+        [synthesize([path], FS_HZ, IF_HZ, 1.0, 5, 2, a, b - a) for a, b in [(0, 3), (3, 77_777), (77_777, 250_000)]]
+    )
     assert np.array_equal(whole, pieces)
     other = synthesize([path], FS_HZ, IF_HZ, 1.0, 5, 3, 0, 250_000)
-    noise_a, noise_b = whole - synthesize([path], FS_HZ, IF_HZ, 0.0, 5, 2, 0, 250_000), other - synthesize([path], FS_HZ, IF_HZ, 0.0, 5, 3, 0, 250_000)
+    noise_a, noise_b = (
+        whole - synthesize([path], FS_HZ, IF_HZ, 0.0, 5, 2, 0, 250_000),
+        other - synthesize([path], FS_HZ, IF_HZ, 0.0, 5, 3, 0, 250_000),
+    )
     # Independent streams: |correlation| of 250 000 samples has a standard deviation of 0.002.
-    assert abs(np.vdot(noise_a, noise_b)) / np.sqrt(np.vdot(noise_a, noise_a).real * np.vdot(noise_b, noise_b).real) < 0.01
+    assert (
+        abs(np.vdot(noise_a, noise_b)) / np.sqrt(np.vdot(noise_a, noise_a).real * np.vdot(noise_b, noise_b).real) < 0.01
+    )
 
 
 def test_bad_tracks_are_configuration_errors():

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.sim.channel import ENVIRONMENTS
@@ -46,8 +47,15 @@ def test_every_preset_validates_and_round_trips(name, tmp_path):
 def test_list_presets():
     names = [name for name, _ in list_presets()]
     assert names == list(PRESETS)
-    assert {"wh-1", "wh-8", "navlab-static", "navlab-walk", "house-main-floor-walk", "house-basement-walk",
-            "open-sky-static"} <= set(names)
+    assert {
+        "wh-1",
+        "wh-8",
+        "navlab-static",
+        "navlab-walk",
+        "house-main-floor-walk",
+        "house-basement-walk",
+        "open-sky-static",
+    } <= set(names)
     assert all(description for _, description in list_presets())
 
 
@@ -74,10 +82,13 @@ def test_table_4_1_values():
     assert [TABLE_4_1[f"wh-{k}"][0] for k in range(1, 9)] == ["Main floor"] * 7 + ["Basement"]
 
 
-@pytest.mark.parametrize("name, inside, seconds, entry_s", [
-    ("house-main-floor-walk", "residential", 300.0, 150.0),  # Section 5.2.3: ~5 min, 150 s < t < 450 s
-    ("house-basement-walk", "basement", 180.0, 220.0),  # Section 5.2.4: ~3 min, t = 220 s to 400 s
-])
+@pytest.mark.parametrize(
+    "name, inside, seconds, entry_s",
+    [
+        ("house-main-floor-walk", "residential", 300.0, 150.0),  # Section 5.2.3: ~5 min, 150 s < t < 450 s
+        ("house-basement-walk", "basement", 180.0, 220.0),  # Section 5.2.4: ~3 min, t = 220 s to 400 s
+    ],
+)
 def test_house_walks_go_in_and_out(name, inside, seconds, entry_s):
     scenario = preset(name)
     motion = scenario.rover.motion
@@ -151,25 +162,43 @@ def test_relative_paths_resolve_against_the_file(tmp_path):
     assert load_scenario(_write(tmp_path, scenario_to_toml(scenario), "copy.toml")) == scenario
 
 
-@pytest.mark.parametrize("text, field, expected", [
-    ('name = "x"\n[rover.motion]\nkind = "turntable"\nradius_m = "big"\n', "rover.motion.radius_m", "number"),
-    ('name = "x"\n[rover.motion]\nkind = "turntable"\nradius_m = -1.0\n', "rover.motion.radius_m", "greater than or equal to 0"),
-    ('name = "x"\n[rover]\nenvironment = "cave"\n', "rover.environment", "residential"),
-    ('name = "x"\n[front_end]\nsampling_hz = 4e6\n', "front_end.sampling_hz", "unknown field"),
-    ('name = "x"\n[front_end]\nquantization = "int12"\n', "front_end.quantization", "int16"),
-    ('name = "x"\n[front_end]\nfs_hz = 1e6\n', "front_end.fs_hz", "main lobe"),
-    ('name = "x"\n[front_end]\nquantization = "int8"\ntarget_rms_lsb = 100.0\n', "front_end.target_rms_lsb", "full scale"),
-    ('name = "x"\n[front_end]\nif_hz = 3e6\n', "front_end.if_hz", "fs_hz / 2"),
-    ('name = "x"\nduration_s = 0\n', "duration_s", "greater than 0"),
-    ('name = "x"\n[start]\ngps_week = 2190\n', "start", "both"),
-    ('name = "x"\n[rover.motion]\nkind = "helicopter"\n', "rover.motion", "static"),
-    ('name = "x"\n[[rover.zones]]\nenvironment = "basement"\nup_min_m = 1.0\nup_max_m = -1.0\n', "rover.zones[0]", "up_min_m"),
-    ('name = "x"\n[rover.motion]\nkind = "pedestrian"\nwaypoints = [{east_m = 1.0, speed_mps = 0.0}]\n',
-     "rover.motion.waypoints[0].speed_mps", "greater than 0"),
-    ('name = "a b"\n', "name", "pattern"),
-    ('name = "x"\nseed = -1\n', "seed", "greater than or equal to 0"),
-    ('name = "x"\nobservation_rate_hz = 3.0\n', "observation_rate_hz", "whole number"),
-])
+@pytest.mark.parametrize(
+    "text, field, expected",
+    [
+        ('name = "x"\n[rover.motion]\nkind = "turntable"\nradius_m = "big"\n', "rover.motion.radius_m", "number"),
+        (
+            'name = "x"\n[rover.motion]\nkind = "turntable"\nradius_m = -1.0\n',
+            "rover.motion.radius_m",
+            "greater than or equal to 0",
+        ),
+        ('name = "x"\n[rover]\nenvironment = "cave"\n', "rover.environment", "residential"),
+        ('name = "x"\n[front_end]\nsampling_hz = 4e6\n', "front_end.sampling_hz", "unknown field"),
+        ('name = "x"\n[front_end]\nquantization = "int12"\n', "front_end.quantization", "int16"),
+        ('name = "x"\n[front_end]\nfs_hz = 1e6\n', "front_end.fs_hz", "main lobe"),
+        (
+            'name = "x"\n[front_end]\nquantization = "int8"\ntarget_rms_lsb = 100.0\n',
+            "front_end.target_rms_lsb",
+            "full scale",
+        ),
+        ('name = "x"\n[front_end]\nif_hz = 3e6\n', "front_end.if_hz", "fs_hz / 2"),
+        ('name = "x"\nduration_s = 0\n', "duration_s", "greater than 0"),
+        ('name = "x"\n[start]\ngps_week = 2190\n', "start", "both"),
+        ('name = "x"\n[rover.motion]\nkind = "helicopter"\n', "rover.motion", "static"),
+        (
+            'name = "x"\n[[rover.zones]]\nenvironment = "basement"\nup_min_m = 1.0\nup_max_m = -1.0\n',
+            "rover.zones[0]",
+            "up_min_m",
+        ),
+        (
+            'name = "x"\n[rover.motion]\nkind = "pedestrian"\nwaypoints = [{east_m = 1.0, speed_mps = 0.0}]\n',
+            "rover.motion.waypoints[0].speed_mps",
+            "greater than 0",
+        ),
+        ('name = "a b"\n', "name", "pattern"),
+        ('name = "x"\nseed = -1\n', "seed", "greater than or equal to 0"),
+        ('name = "x"\nobservation_rate_hz = 3.0\n', "observation_rate_hz", "whole number"),
+    ],
+)
 def test_bad_values_name_the_file_and_field(tmp_path, text, field, expected):
     path = _write(tmp_path, text)
     with pytest.raises(InputFileError) as error:
@@ -205,9 +234,9 @@ def test_overrides():
 
 def test_models_are_frozen_and_strict():
     scenario = preset("open-sky-static")
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         scenario.seed = 3  # type: ignore[misc]
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="unknown_field"):
         Scenario(name="x", unknown_field=1)  # type: ignore[call-arg]
 
 
@@ -220,10 +249,11 @@ def test_front_end_gain_and_amplitude():
     assert FrontEndConfig().bits == 16 and FrontEndConfig(quantization="int8").bits == 8
     front_end = FrontEndConfig()
     # N0 = rms^2 / fs; A^2 = C/N0 * N0 — the convention of sim.paths
-    assert front_end.noise_density_lsb2_per_hz == pytest.approx(1000.0 ** 2 / 5e6)
+    assert front_end.noise_density_lsb2_per_hz == pytest.approx(1000.0**2 / 5e6)
     assert front_end.carrier_amplitude_lsb(45.0) == pytest.approx(amplitude_for_cn0(45.0, 5e6, 1000.0))
-    np.testing.assert_allclose(front_end.carrier_amplitude_lsb(np.array([30.0, 50.0])),
-                               amplitude_for_cn0(np.array([30.0, 50.0]), 5e6, 1000.0))
+    np.testing.assert_allclose(
+        front_end.carrier_amplitude_lsb(np.array([30.0, 50.0])), amplitude_for_cn0(np.array([30.0, 50.0]), 5e6, 1000.0)
+    )
 
 
 def test_start_both_or_neither():
@@ -233,10 +263,13 @@ def test_start_both_or_neither():
 
 
 def test_environment_zones_first_match_wins():
-    antenna = AntennaConfig(environment="outdoor", zones=[
-        EnvironmentZone(environment="basement", east_min_m=0.0, east_max_m=10.0, up_max_m=-1.0),
-        EnvironmentZone(environment="residential", east_min_m=0.0, east_max_m=10.0),
-    ])
+    antenna = AntennaConfig(
+        environment="outdoor",
+        zones=[
+            EnvironmentZone(environment="basement", east_min_m=0.0, east_max_m=10.0, up_max_m=-1.0),
+            EnvironmentZone(environment="residential", east_min_m=0.0, east_max_m=10.0),
+        ],
+    )
     positions = np.array([[5.0, 3.0, -2.0], [5.0, 3.0, 0.0], [-1.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
     assert list(antenna.environment_at(positions)) == ["basement", "residential", "outdoor", "outdoor"]
     assert antenna.environments == ["outdoor", "basement", "residential"]

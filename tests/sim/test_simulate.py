@@ -52,7 +52,9 @@ def test_files_and_metadata_describe_both_streams(open_sky_run):
         # estimate's relative standard deviation is 0.3 %.
         truth = truth_at_start(result)
         cn0 = truth[truth["antenna"] == antenna]["cn0_dbhz"].to_numpy()
-        expected = scenario.front_end.target_rms_lsb * np.sqrt(1.0 + np.sum(10 ** (cn0 / 10)) / scenario.front_end.fs_hz)
+        expected = scenario.front_end.target_rms_lsb * np.sqrt(
+            1.0 + np.sum(10 ** (cn0 / 10)) / scenario.front_end.fs_hz
+        )
         rms = np.sqrt(np.mean(np.abs(source.read(0.0, 0.01)) ** 2))
         assert rms == pytest.approx(expected, rel=0.01)
     trajectory = pd.read_csv(result.files["truth_trajectory"])
@@ -88,8 +90,10 @@ def test_same_seed_same_bytes(open_sky_run, tmp_path):
         digests.append(hashlib.sha256(files["rover"].read_bytes() + files["reference"].read_bytes()).hexdigest())
     assert digests[0] == digests[1] != digests[2]
     first_100ms = result.files["rover"].read_bytes()[: int(0.1 * 5e6) * 4]
-    assert hashlib.sha256(first_100ms).digest() == hashlib.sha256(
-        simulate(short, tmp_path / "d").files["rover"].read_bytes()).digest()
+    assert (
+        hashlib.sha256(first_100ms).digest()
+        == hashlib.sha256(simulate(short, tmp_path / "d").files["rover"].read_bytes()).digest()
+    )
 
 
 def test_navigation_bits_decode_to_the_ephemeris_with_parity_and_modulate_the_signal():
@@ -102,8 +106,8 @@ def test_navigation_bits_decode_to_the_ephemeris_with_parity_and_modulate_the_si
         start = (-sat.bits_first_index) % 300  # first subframe boundary (bit index multiple of 300)
         ephemeris = None
         for first in range(start, len(sat.bits) - 299, 300):
-            logic = (1 - sat.bits[first:first + 300]) // 2
-            words = [int("".join(map(str, logic[30 * w:30 * w + 30])), 2) for w in range(10)]
+            logic = (1 - sat.bits[first : first + 300]) // 2
+            words = [int("".join(map(str, logic[30 * w : 30 * w + 30])), 2) for w in range(10)]
             ephemeris = assembler.add_words30(sat.prn, words, week) or ephemeris
         assert assembler.parity_failures == 0
         assert ephemeris is not None, sat.prn
@@ -163,7 +167,9 @@ def test_turntable_differential_doppler_follows_equation_4_7_plus_wind_up():
     rate_hz = motion.rate_turns_per_min / 60.0
     expected_bias = rate_hz if not motion.clockwise else -rate_hz
     for prn in simulator.scenario and [s.prn for s in simulator.satellites]:
-        f_rr = (rover[rover.prn == prn]["doppler_hz"].to_numpy() - reference[reference.prn == prn]["doppler_hz"].to_numpy())
+        f_rr = (
+            rover[rover.prn == prn]["doppler_hz"].to_numpy() - reference[reference.prn == prn]["doppler_hz"].to_numpy()
+        )
         design = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
         (a, b, c), *_ = np.linalg.lstsq(design, f_rr, rcond=None)
         elevation = np.radians(rover[rover.prn == prn]["elevation_deg"].mean())
@@ -199,7 +205,9 @@ def test_both_streams_share_the_clock():
     clocks = []
     for antenna in ("reference", "rover"):
         _, truth = simulator.block_tracks(antenna, epochs)
-        clocks.append((truth.pseudorange_m - truth.range_m - truth.iono_m - truth.tropo_m + truth.satellite_clock_m).to_numpy())
+        clocks.append(
+            (truth.pseudorange_m - truth.range_m - truth.iono_m - truth.tropo_m + truth.satellite_clock_m).to_numpy()
+        )
     # Identical up to the satellite clock at the slightly different transmit times (< 1 mm).
     assert np.max(np.abs(clocks[0] - clocks[1])) < 1e-3
     assert np.ptp(clocks[0]) > 1.0  # the clock does move (0.5 ppm drift)
@@ -211,8 +219,9 @@ def test_cn0_measured_from_the_samples_matches_the_applied_cn0(tmp_path):
     Over 1.5 s the estimate's standard deviation is below 0.3 dB at 30 dB-Hz. Only every other
     satellite, so that their cross-correlation hardly raises the floor."""
     base = with_overrides(preset("open-sky-static"), duration_s=1.5)
-    scenario = base.model_copy(update={
-        "rover": AntennaConfig(motion=StaticMotion(offset_enu_m=(2.0, 3.0, 0.0)), environment="basement")})
+    scenario = base.model_copy(
+        update={"rover": AntennaConfig(motion=StaticMotion(offset_enu_m=(2.0, 3.0, 0.0)), environment="basement")}
+    )
     probe = Simulator(scenario)
     by_elevation = sorted(probe.satellites, key=lambda s: s.elevation_deg)
     scenario = scenario.model_copy(update={"satellites": [s.prn for s in by_elevation[::2]]})
@@ -235,7 +244,7 @@ def test_cn0_measured_from_the_samples_matches_the_applied_cn0(tmp_path):
                 pseudorange = np.interp(t, rows.tow_s - rows.tow_s.min(), rows.pseudorange_m)
                 doppler = np.interp(t, rows.tow_s - rows.tow_s.min(), rows.doppler_hz)
                 delay = (-(rows.tow_s.min() + t - pseudorange / SPEED_OF_LIGHT_MPS) * 1.023e6) % 1023.0
-                block = samples[ms * n.size:(ms + 1) * n.size]
+                block = samples[ms * n.size : (ms + 1) * n.size]
                 wiped = block * np.exp(-2j * np.pi * (scenario.front_end.if_hz + doppler) * (n + ms * n.size) / fs)
                 on = _core.sample_code(prn, fs, -delay, 1.023e6, n.size)
                 off = _core.sample_code(prn, fs, -delay + 300.0, 1.023e6, n.size)
@@ -298,7 +307,7 @@ def test_a_blocked_direct_path_leaves_the_secondary_path_dominant():
     simulator = Simulator(with_overrides(preset("navlab-static"), duration_s=1.0))
     grid = np.stack(np.meshgrid(np.linspace(0, 3, 30), np.linspace(0, 3, 30), [0.0]), axis=-1).reshape(-1, 3)
     blocked = unblocked = 0
-    for (antenna, prn, environment), channel in simulator.channels.items():
+    for (_antenna, prn, environment), channel in simulator.channels.items():
         if environment != "concrete" or not channel.has_nlos:
             continue
         direct = np.mean(np.abs(channel.direct_gain(grid)) ** 2)
@@ -333,13 +342,14 @@ def test_a_receiver_decoding_the_bits_solves_the_truth_position(open_sky_run):
         start = (-sat.bits_first_index) % 300
         assembler, ephemeris = LnavAssembler(), None
         for first in range(start, len(logic) - 299, 300):
-            words = [int("".join(map(str, logic[first + 30 * w:first + 30 * w + 30])), 2) for w in range(10)]
+            words = [int("".join(map(str, logic[first + 30 * w : first + 30 * w + 30])), 2) for w in range(10)]
             ephemeris = assembler.add_words30(sat.prn, words, simulator.gps_week) or ephemeris
         decoded.append(ephemeris)
     truth = truth_at_start(result)
     observations = truth[truth.antenna == "reference"]
-    solution = solve_table(observations, NavigationData(decoded, simulator.iono),
-                           SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=0)).iloc[0]
+    solution = solve_table(
+        observations, NavigationData(decoded, simulator.iono), SolverConfig(cn0_mask_dbhz=None, elevation_mask_deg=0)
+    ).iloc[0]
     solved = geodetic_to_ecef(math.radians(solution.lat_deg), math.radians(solution.lon_deg), solution.height_m)
     site = scenario.site
     expected = geodetic_to_ecef(math.radians(site.lat_deg), math.radians(site.lon_deg), site.height_m)

@@ -66,10 +66,43 @@ mod tests {
 
     /// Two-tap G2 selection of Table 3-I (an independent generator of the same codes).
     const G2_TAPS: [(usize, usize); 37] = [
-        (2, 6), (3, 7), (4, 8), (5, 9), (1, 9), (2, 10), (1, 8), (2, 9), (3, 10), (2, 3), (3, 4),
-        (5, 6), (6, 7), (7, 8), (8, 9), (9, 10), (1, 4), (2, 5), (3, 6), (4, 7), (5, 8), (6, 9),
-        (1, 3), (4, 6), (5, 7), (6, 8), (7, 9), (8, 10), (1, 6), (2, 7), (3, 8), (4, 9), (5, 10),
-        (4, 10), (1, 7), (2, 8), (4, 10),
+        (2, 6),
+        (3, 7),
+        (4, 8),
+        (5, 9),
+        (1, 9),
+        (2, 10),
+        (1, 8),
+        (2, 9),
+        (3, 10),
+        (2, 3),
+        (3, 4),
+        (5, 6),
+        (6, 7),
+        (7, 8),
+        (8, 9),
+        (9, 10),
+        (1, 4),
+        (2, 5),
+        (3, 6),
+        (4, 7),
+        (5, 8),
+        (6, 9),
+        (1, 3),
+        (4, 6),
+        (5, 7),
+        (6, 8),
+        (7, 9),
+        (8, 10),
+        (1, 6),
+        (2, 7),
+        (3, 8),
+        (4, 9),
+        (5, 10),
+        (4, 10),
+        (1, 7),
+        (2, 8),
+        (4, 10),
     ];
 
     fn two_tap_code(prn: u8) -> Vec<u8> {
@@ -93,15 +126,25 @@ mod tests {
     fn first_ten_chips_match_table_3_i() {
         for prn in 1..=MAX_PRN {
             let code = ca_code_logic(prn).unwrap();
-            let first10 = code[..10].iter().fold(0u16, |acc, &bit| (acc << 1) | bit as u16);
-            assert_eq!(first10, FIRST_10_CHIPS_OCTAL[(prn - 1) as usize], "PRN {prn}");
+            let first10 = code[..10]
+                .iter()
+                .fold(0u16, |acc, &bit| (acc << 1) | bit as u16);
+            assert_eq!(
+                first10,
+                FIRST_10_CHIPS_OCTAL[(prn - 1) as usize],
+                "PRN {prn}"
+            );
         }
     }
 
     #[test]
     fn delay_generator_equals_two_tap_generator() {
         for prn in 1..=MAX_PRN {
-            assert_eq!(ca_code_logic(prn).unwrap().to_vec(), two_tap_code(prn), "PRN {prn}");
+            assert_eq!(
+                ca_code_logic(prn).unwrap().to_vec(),
+                two_tap_code(prn),
+                "PRN {prn}"
+            );
         }
     }
 
@@ -115,7 +158,9 @@ mod tests {
             assert_eq!(sum, -1);
         }
         let correlate = |a: &[i8], b: &[i8], lag: usize| -> i32 {
-            (0..CA_CODE_LENGTH).map(|i| a[i] as i32 * b[(i + lag) % CA_CODE_LENGTH] as i32).sum()
+            (0..CA_CODE_LENGTH)
+                .map(|i| a[i] as i32 * b[(i + lag) % CA_CODE_LENGTH] as i32)
+                .sum()
         };
         for (i, a) in codes.iter().enumerate().take(6) {
             assert_eq!(correlate(a, a, 0), 1023);

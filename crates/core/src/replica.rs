@@ -48,7 +48,12 @@ pub fn samples_per_code_period(fs_hz: f64) -> (usize, bool) {
 /// keep the rotations independent so that they vectorize (AVX2 and FMA intrinsics where the processor
 /// has them, chosen at run time; plain code otherwise); a call covers one code period, over which the
 /// f32 rotation error stays below 1e-4 rad.
-pub fn wipe_carrier(samples: &[Complex32], start_cycles: f64, cycles_per_sample: f64, out: &mut Vec<Complex32>) {
+pub fn wipe_carrier(
+    samples: &[Complex32],
+    start_cycles: f64,
+    cycles_per_sample: f64,
+    out: &mut Vec<Complex32>,
+) {
     // Every element is overwritten: resize only (a scratch buffer keeps its length from call to call).
     out.resize(samples.len(), Complex32::new(0.0, 0.0));
     let phasors = initial_phasors(start_cycles, cycles_per_sample);
@@ -86,9 +91,15 @@ impl IqSample for Complex32 {
     #[inline(always)]
     unsafe fn load_pairs(a: *const Self, b: *const Self) -> [std::arch::x86_64::__m256; 2] {
         use std::arch::x86_64::*;
-        let (a, b) = (_mm256_loadu_pd(a as *const f64), _mm256_loadu_pd(b as *const f64));
+        let (a, b) = (
+            _mm256_loadu_pd(a as *const f64),
+            _mm256_loadu_pd(b as *const f64),
+        );
         let (low, high) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
-        [_mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x20)), _mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x31))]
+        [
+            _mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x20)),
+            _mm256_castpd_ps(_mm256_permute2f128_pd(low, high, 0x31)),
+        ]
     }
 }
 
@@ -101,9 +112,15 @@ impl IqSample for [i16; 2] {
     #[inline(always)]
     unsafe fn load_pairs(a: *const Self, b: *const Self) -> [std::arch::x86_64::__m256; 2] {
         use std::arch::x86_64::*;
-        let (a, b) = (_mm_loadu_si128(a as *const __m128i), _mm_loadu_si128(b as *const __m128i));
+        let (a, b) = (
+            _mm_loadu_si128(a as *const __m128i),
+            _mm_loadu_si128(b as *const __m128i),
+        );
         let widen = |v: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(v));
-        [widen(_mm_unpacklo_epi32(a, b)), widen(_mm_unpackhi_epi32(a, b))]
+        [
+            widen(_mm_unpacklo_epi32(a, b)),
+            widen(_mm_unpackhi_epi32(a, b)),
+        ]
     }
 }
 
@@ -126,11 +143,17 @@ pub(crate) fn initial_phasors(start_cycles: f64, cycles_per_sample: f64) -> Phas
         *lane = Complex32::new(a.cos() as f32, a.sin() as f32);
     }
     let r = LANES as f64 * w;
-    Phasors { lanes, rotation: Complex32::new(r.cos() as f32, r.sin() as f32) }
+    Phasors {
+        lanes,
+        rotation: Complex32::new(r.cos() as f32, r.sin() as f32),
+    }
 }
 
 fn wipe_carrier_portable(samples: &[Complex32], phasors: Phasors, out: &mut [Complex32]) {
-    let Phasors { mut lanes, rotation } = phasors;
+    let Phasors {
+        mut lanes,
+        rotation,
+    } = phasors;
     let mut out_chunks = out.chunks_exact_mut(LANES);
     let mut in_chunks = samples.chunks_exact(LANES);
     for (o, x) in (&mut out_chunks).zip(&mut in_chunks) {
@@ -139,7 +162,12 @@ fn wipe_carrier_portable(samples: &[Complex32], phasors: Phasors, out: &mut [Com
             lanes[k] *= rotation;
         }
     }
-    for (k, (o, x)) in out_chunks.into_remainder().iter_mut().zip(in_chunks.remainder()).enumerate() {
+    for (k, (o, x)) in out_chunks
+        .into_remainder()
+        .iter_mut()
+        .zip(in_chunks.remainder())
+        .enumerate()
+    {
         *o = *x * lanes[k];
     }
 }
@@ -147,7 +175,10 @@ fn wipe_carrier_portable(samples: &[Complex32], phasors: Phasors, out: &mut [Com
 /// Σ x[n]·a[2n], Σ x[n]·b[2n], Σ x[n]·c[2n]: three correlations of complex samples with real replicas laid
 /// out per sample twice over (a[2n] = a[2n+1], lined up with the real and imaginary parts).
 pub fn dot3(x: &[Complex32], a: &[f32], b: &[f32], c: &[f32]) -> [Complex32; 3] {
-    assert!(a.len() == 2 * x.len() && b.len() == a.len() && c.len() == a.len(), "dot3: replicas of 2·len(x) values");
+    assert!(
+        a.len() == 2 * x.len() && b.len() == a.len() && c.len() == a.len(),
+        "dot3: replicas of 2·len(x) values"
+    );
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -180,11 +211,19 @@ pub(crate) mod simd {
     #[inline(always)]
     pub(crate) unsafe fn complex_multiply(x: __m256, p: __m256) -> __m256 {
         let swapped = _mm256_permute_ps(x, 0b10_11_00_01);
-        _mm256_fmaddsub_ps(x, _mm256_moveldup_ps(p), _mm256_mul_ps(swapped, _mm256_movehdup_ps(p)))
+        _mm256_fmaddsub_ps(
+            x,
+            _mm256_moveldup_ps(p),
+            _mm256_mul_ps(swapped, _mm256_movehdup_ps(p)),
+        )
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn wipe_carrier_avx2(samples: &[Complex32], phasors: Phasors, out: &mut [Complex32]) {
+    pub(super) unsafe fn wipe_carrier_avx2(
+        samples: &[Complex32],
+        phasors: Phasors,
+        out: &mut [Complex32],
+    ) {
         let n = samples.len().min(out.len());
         let lanes = phasors.lanes.as_ptr() as *const f32;
         let mut p0 = _mm256_loadu_ps(lanes);
@@ -195,8 +234,14 @@ pub(crate) mod simd {
         let o = out.as_mut_ptr() as *mut f32;
         let mut i = 0;
         while i + LANES <= n {
-            _mm256_storeu_ps(o.add(2 * i), complex_multiply(_mm256_loadu_ps(x.add(2 * i)), p0));
-            _mm256_storeu_ps(o.add(2 * i + 8), complex_multiply(_mm256_loadu_ps(x.add(2 * i + 8)), p1));
+            _mm256_storeu_ps(
+                o.add(2 * i),
+                complex_multiply(_mm256_loadu_ps(x.add(2 * i)), p0),
+            );
+            _mm256_storeu_ps(
+                o.add(2 * i + 8),
+                complex_multiply(_mm256_loadu_ps(x.add(2 * i + 8)), p1),
+            );
             p0 = complex_multiply(p0, rotation);
             p1 = complex_multiply(p1, rotation);
             i += LANES;
@@ -213,11 +258,19 @@ pub(crate) mod simd {
     unsafe fn complex_sum(v: __m256) -> Complex32 {
         let mut lanes = [0f32; 8];
         _mm256_storeu_ps(lanes.as_mut_ptr(), v);
-        Complex32::new(lanes[0] + lanes[2] + lanes[4] + lanes[6], lanes[1] + lanes[3] + lanes[5] + lanes[7])
+        Complex32::new(
+            lanes[0] + lanes[2] + lanes[4] + lanes[6],
+            lanes[1] + lanes[3] + lanes[5] + lanes[7],
+        )
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn dot3_avx2(x: &[Complex32], a: &[f32], b: &[f32], c: &[f32]) -> [Complex32; 3] {
+    pub(super) unsafe fn dot3_avx2(
+        x: &[Complex32],
+        a: &[f32],
+        b: &[f32],
+        c: &[f32],
+    ) -> [Complex32; 3] {
         let n = x.len();
         let xp = x.as_ptr() as *const f32;
         let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_ptr());
@@ -258,7 +311,10 @@ mod tests {
     fn one_sample_per_chip_reproduces_the_code() {
         let code = ca_code(7).unwrap();
         let sampled = sample_code(&code, CA_CHIP_RATE_CPS, 0.0, CA_CHIP_RATE_CPS, 1023);
-        assert!(sampled.iter().zip(code.iter()).all(|(s, c)| *s == *c as f32));
+        assert!(sampled
+            .iter()
+            .zip(code.iter())
+            .all(|(s, c)| *s == *c as f32));
     }
 
     #[test]
@@ -294,19 +350,41 @@ mod tests {
 
     #[test]
     fn vectorized_and_portable_wipe_and_dot_products_agree() {
-        let x: Vec<Complex32> = (0..5003).map(|n| Complex32::new(((n * 7919) % 101) as f32 - 50.0, ((n * 104729) % 97) as f32 - 48.0)).collect();
+        let x: Vec<Complex32> = (0..5003)
+            .map(|n| {
+                Complex32::new(
+                    ((n * 7919) % 101) as f32 - 50.0,
+                    ((n * 104729) % 97) as f32 - 48.0,
+                )
+            })
+            .collect();
         let mut fast = Vec::new();
         wipe_carrier(&x, 0.3, 0.0843, &mut fast);
         let mut slow = vec![Complex32::new(0.0, 0.0); x.len()];
         wipe_carrier_portable(&x, initial_phasors(0.3, 0.0843), &mut slow);
         for (n, (a, b)) in fast.iter().zip(&slow).enumerate() {
-            let exact = x[n] * Complex32::from_polar(1.0, (-std::f64::consts::TAU * (0.3 + 0.0843 * n as f64)) as f32);
-            assert!((a - b).norm() < 1e-3 * (1.0 + b.norm()) && (a - exact).norm() < 1e-2, "sample {n}: {a} {b} {exact}");
+            let exact = x[n]
+                * Complex32::from_polar(
+                    1.0,
+                    (-std::f64::consts::TAU * (0.3 + 0.0843 * n as f64)) as f32,
+                );
+            assert!(
+                (a - b).norm() < 1e-3 * (1.0 + b.norm()) && (a - exact).norm() < 1e-2,
+                "sample {n}: {a} {b} {exact}"
+            );
         }
-        let code: Vec<f32> = (0..x.len()).flat_map(|n| { let v = if (n / 5) % 3 == 0 { 1.0 } else { -1.0 }; [v, v] }).collect();
+        let code: Vec<f32> = (0..x.len())
+            .flat_map(|n| {
+                let v = if (n / 5) % 3 == 0 { 1.0 } else { -1.0 };
+                [v, v]
+            })
+            .collect();
         let other: Vec<f32> = code.iter().rev().copied().collect();
         let [p, q, r] = dot3(&fast, &code, &other, &code);
         let [ps, qs, _] = dot3_portable(&fast, &code, &other, &code);
-        assert!((p - ps).norm() < 1e-2 && (q - qs).norm() < 1e-2 && p == r, "{p} {ps} {q} {qs}");
+        assert!(
+            (p - ps).norm() < 1e-2 && (q - qs).norm() < 1e-2 && p == r,
+            "{p} {ps} {q} {qs}"
+        );
     }
 }

@@ -18,7 +18,8 @@ fn splitmix64(x: &mut u64) -> u64 {
 
 /// A stateless 64-bit hash of `(seed, a, b)`, for values that must not depend on draw order.
 pub fn hash3(seed: u64, a: u64, b: u64) -> u64 {
-    let mut x = seed ^ a.wrapping_mul(0xD6E8_FEB8_6659_FD93) ^ b.wrapping_mul(0xA076_1D64_78BD_642F);
+    let mut x =
+        seed ^ a.wrapping_mul(0xD6E8_FEB8_6659_FD93) ^ b.wrapping_mul(0xA076_1D64_78BD_642F);
     splitmix64(&mut x)
 }
 
@@ -26,8 +27,16 @@ impl Rng {
     /// A generator whose sequence is fixed by `seed`.
     pub fn new(seed: u64) -> Self {
         let mut x = seed;
-        let state = [splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x), splitmix64(&mut x)];
-        Rng { state, spare_gaussian: None }
+        let state = [
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+            splitmix64(&mut x),
+        ];
+        Rng {
+            state,
+            spare_gaussian: None,
+        }
     }
 
     /// The next uniformly distributed 64-bit integer.

@@ -109,7 +109,11 @@ pub enum SampleError {
     /// The layout is valid but this decoder does not handle it.
     Unsupported(String),
     /// The bytes are not a whole number of chunks.
-    PartialChunk { len: usize, chunk_bytes: usize, leftover: usize },
+    PartialChunk {
+        len: usize,
+        chunk_bytes: usize,
+        leftover: usize,
+    },
     /// A format name that [`SampleLayout::from_name`] does not know.
     UnknownFormat(String),
     /// An encoding name that [`Encoding::from_name`] does not know.
@@ -121,7 +125,11 @@ impl fmt::Display for SampleError {
         match self {
             SampleError::InvalidLayout(m) => write!(f, "invalid sample layout: {m}"),
             SampleError::Unsupported(m) => write!(f, "unsupported sample layout: {m}"),
-            SampleError::PartialChunk { len, chunk_bytes, leftover } => write!(
+            SampleError::PartialChunk {
+                len,
+                chunk_bytes,
+                leftover,
+            } => write!(
                 f,
                 "{len} bytes are not a whole number of {chunk_bytes}-byte sample chunks: \
                  {leftover} byte(s) left over"
@@ -167,7 +175,8 @@ pub struct SampleLayout {
 
 impl SampleLayout {
     /// The named formats that [`SampleLayout::from_name`] knows.
-    pub const NAMES: [&'static str; 6] = ["int8", "int8-iq", "int16-iq", "float32-iq", "2bit", "1bit"];
+    pub const NAMES: [&'static str; 6] =
+        ["int8", "int8-iq", "int16-iq", "float32-iq", "2bit", "1bit"];
 
     /// A layout of one stream that fills its chunk from bit 0, samples in order.
     pub fn packed(
@@ -299,7 +308,11 @@ impl SampleLayout {
     pub fn chunks_in(&self, n_bytes: usize) -> Result<usize, SampleError> {
         let leftover = n_bytes % self.chunk_bytes.max(1);
         if leftover != 0 {
-            return Err(SampleError::PartialChunk { len: n_bytes, chunk_bytes: self.chunk_bytes, leftover });
+            return Err(SampleError::PartialChunk {
+                len: n_bytes,
+                chunk_bytes: self.chunk_bytes,
+                leftover,
+            });
         }
         Ok(n_bytes / self.chunk_bytes.max(1))
     }
@@ -307,7 +320,11 @@ impl SampleLayout {
     /// Bit position of component `c` (0 = I or real, 1 = Q) of sample `i` in the chunk.
     #[inline]
     fn field_position(&self, i: usize, c: usize) -> usize {
-        let slot = if self.reversed { self.samples_per_chunk - 1 - i } else { i };
+        let slot = if self.reversed {
+            self.samples_per_chunk - 1 - i
+        } else {
+            i
+        };
         self.bit_offset + slot * self.bits_per_sample() + c * self.quantization_bits as usize
     }
 }
@@ -367,7 +384,12 @@ fn field(words: &[u64], wbits: usize, p: usize, q: u32) -> u64 {
 
 /// Decodes `raw` (a whole number of chunks) by `layout`, appending the samples to `out`
 /// (`out` is not cleared). Real samples get imaginary part 0; `conjugate` negates Q.
-pub fn decode(raw: &[u8], layout: &SampleLayout, conjugate: bool, out: &mut Vec<Complex32>) -> Result<(), SampleError> {
+pub fn decode(
+    raw: &[u8],
+    layout: &SampleLayout,
+    conjugate: bool,
+    out: &mut Vec<Complex32>,
+) -> Result<(), SampleError> {
     layout.validate()?;
     let n_chunks = layout.chunks_in(raw.len())?;
     out.reserve(n_chunks * layout.samples_per_chunk);
@@ -439,14 +461,22 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
 
     // Interleaved I/Q of one sample a chunk, I first, as little-endian 16-bit or 8-bit two's complement
     // (int16-iq, int8-iq): a flat conversion of the components, which the compiler vectorizes.
-    if spc == 1 && layout.is_complex && enc == Encoding::TC && layout.bit_offset == 0 && !layout.reversed
-        && (layout.field_position(0, 1) == q as usize) && ((q == 16 && layout.word_bytes == 2 && layout.little_endian && cb == 4) || (q == 8 && cb == 2))
+    if spc == 1
+        && layout.is_complex
+        && enc == Encoding::TC
+        && layout.bit_offset == 0
+        && !layout.reversed
+        && (layout.field_position(0, 1) == q as usize)
+        && ((q == 16 && layout.word_bytes == 2 && layout.little_endian && cb == 4)
+            || (q == 8 && cb == 2))
     {
         let start = out.len();
         let count = raw.len() / cb;
         out.resize(start + count, Complex32::new(0.0, 0.0));
         // SAFETY: Complex32 is two f32 (repr(C)), so the new samples are 2·count contiguous f32.
-        let components = unsafe { std::slice::from_raw_parts_mut(out[start..].as_mut_ptr() as *mut f32, 2 * count) };
+        let components = unsafe {
+            std::slice::from_raw_parts_mut(out[start..].as_mut_ptr() as *mut f32, 2 * count)
+        };
         if q == 16 {
             for (value, bytes) in components.iter_mut().zip(raw.chunks_exact(2)) {
                 *value = i16::from_le_bytes([bytes[0], bytes[1]]) as f32;
@@ -463,11 +493,20 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
     if q == 8 && layout.word_bytes == 1 && layout.bit_offset.is_multiple_of(8) {
         let lut: Vec<f32> = (0..256u64).map(|u| enc.value(u, 8)).collect();
         let pos: Vec<(usize, usize)> = (0..spc)
-            .map(|i| (layout.field_position(i, 0) / 8, layout.field_position(i, 1) / 8))
+            .map(|i| {
+                (
+                    layout.field_position(i, 0) / 8,
+                    layout.field_position(i, 1) / 8,
+                )
+            })
             .collect();
         for chunk in raw.chunks_exact(cb) {
             for &(pi, pq) in &pos {
-                let im = if layout.is_complex { lut[chunk[pq] as usize] } else { 0.0 };
+                let im = if layout.is_complex {
+                    lut[chunk[pq] as usize]
+                } else {
+                    0.0
+                };
                 out.push(Complex32::new(lut[chunk[pi] as usize], im));
             }
         }
@@ -475,14 +514,28 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
     }
 
     // Little-endian 16-bit two's complement words (int16-iq and the like).
-    if q == 16 && layout.word_bytes == 2 && layout.little_endian && layout.bit_offset.is_multiple_of(16) && enc == Encoding::TC {
+    if q == 16
+        && layout.word_bytes == 2
+        && layout.little_endian
+        && layout.bit_offset.is_multiple_of(16)
+        && enc == Encoding::TC
+    {
         let pos: Vec<(usize, usize)> = (0..spc)
-            .map(|i| (layout.field_position(i, 0) / 8, layout.field_position(i, 1) / 8))
+            .map(|i| {
+                (
+                    layout.field_position(i, 0) / 8,
+                    layout.field_position(i, 1) / 8,
+                )
+            })
             .collect();
         for chunk in raw.chunks_exact(cb) {
             for &(pi, pq) in &pos {
                 let re = i16::from_le_bytes([chunk[pi], chunk[pi + 1]]) as f32;
-                let im = if layout.is_complex { i16::from_le_bytes([chunk[pq], chunk[pq + 1]]) as f32 } else { 0.0 };
+                let im = if layout.is_complex {
+                    i16::from_le_bytes([chunk[pq], chunk[pq + 1]]) as f32
+                } else {
+                    0.0
+                };
                 out.push(Complex32::new(re, im));
             }
         }
@@ -490,9 +543,18 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
     }
 
     // Little-endian IEEE float32 words (float32-iq and the like).
-    if enc == Encoding::FP && layout.word_bytes == 4 && layout.little_endian && layout.bit_offset.is_multiple_of(32) {
+    if enc == Encoding::FP
+        && layout.word_bytes == 4
+        && layout.little_endian
+        && layout.bit_offset.is_multiple_of(32)
+    {
         let pos: Vec<(usize, usize)> = (0..spc)
-            .map(|i| (layout.field_position(i, 0) / 8, layout.field_position(i, 1) / 8))
+            .map(|i| {
+                (
+                    layout.field_position(i, 0) / 8,
+                    layout.field_position(i, 1) / 8,
+                )
+            })
             .collect();
         let f = |c: &[u8], p: usize| f32::from_le_bytes([c[p], c[p + 1], c[p + 2], c[p + 3]]);
         for chunk in raw.chunks_exact(cb) {
@@ -509,17 +571,28 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
         let n_words = cb / layout.word_bytes;
         let wbits = layout.word_bytes * 8;
         let total = cb * 8;
-        let pos: Vec<(usize, usize)> = (0..spc).map(|i| (layout.field_position(i, 0), layout.field_position(i, 1))).collect();
+        let pos: Vec<(usize, usize)> = (0..spc)
+            .map(|i| (layout.field_position(i, 0), layout.field_position(i, 1)))
+            .collect();
         let mut words = [0u64; 8];
         for chunk in raw.chunks_exact(cb) {
-            load_words(chunk, layout.word_bytes, layout.little_endian, &mut words[..n_words]);
+            load_words(
+                chunk,
+                layout.word_bytes,
+                layout.little_endian,
+                &mut words[..n_words],
+            );
             let mut v = 0u64;
             for &w in &words[..n_words] {
                 v = if wbits >= 64 { w } else { (v << wbits) | w };
             }
             for &(pi, pq) in &pos {
                 let re = enc.value((v >> (total - pi - q as usize)) & mask(q), q);
-                let im = if layout.is_complex { enc.value((v >> (total - pq - q as usize)) & mask(q), q) } else { 0.0 };
+                let im = if layout.is_complex {
+                    enc.value((v >> (total - pq - q as usize)) & mask(q), q)
+                } else {
+                    0.0
+                };
                 out.push(Complex32::new(re, im));
             }
         }
@@ -529,7 +602,11 @@ fn decode_fast(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) -> b
 }
 
 /// Convenience: decodes into a new vector.
-pub fn decode_to_vec(raw: &[u8], layout: &SampleLayout, conjugate: bool) -> Result<Vec<Complex32>, SampleError> {
+pub fn decode_to_vec(
+    raw: &[u8],
+    layout: &SampleLayout,
+    conjugate: bool,
+) -> Result<Vec<Complex32>, SampleError> {
     let mut out = Vec::new();
     decode(raw, layout, conjugate, &mut out)?;
     Ok(out)
@@ -557,18 +634,32 @@ mod tests {
 
     #[test]
     fn int8_real() {
-        let out = decode_to_vec(&[0x00, 0x01, 0x7f, 0x80, 0xff, 0xfd], &SampleLayout::int8(), false).unwrap();
+        let out = decode_to_vec(
+            &[0x00, 0x01, 0x7f, 0x80, 0xff, 0xfd],
+            &SampleLayout::int8(),
+            false,
+        )
+        .unwrap();
         assert_eq!(reals(&out), vec![0.0, 1.0, 127.0, -128.0, -1.0, -3.0]);
         // conjugating a real stream changes nothing
-        assert_eq!(decode_to_vec(&[0xfd], &SampleLayout::int8(), true).unwrap(), vec![c(-3.0, 0.0)]);
+        assert_eq!(
+            decode_to_vec(&[0xfd], &SampleLayout::int8(), true).unwrap(),
+            vec![c(-3.0, 0.0)]
+        );
     }
 
     #[test]
     fn int8_iq_and_conjugate() {
         let raw = [0x01, 0xff, 0x80, 0x7f];
         let l = SampleLayout::int8_iq();
-        assert_eq!(decode_to_vec(&raw, &l, false).unwrap(), vec![c(1.0, -1.0), c(-128.0, 127.0)]);
-        assert_eq!(decode_to_vec(&raw, &l, true).unwrap(), vec![c(1.0, 1.0), c(-128.0, -127.0)]);
+        assert_eq!(
+            decode_to_vec(&raw, &l, false).unwrap(),
+            vec![c(1.0, -1.0), c(-128.0, 127.0)]
+        );
+        assert_eq!(
+            decode_to_vec(&raw, &l, true).unwrap(),
+            vec![c(1.0, 1.0), c(-128.0, -127.0)]
+        );
     }
 
     #[test]
@@ -578,8 +669,14 @@ mod tests {
         let out = decode_to_vec(&raw, &SampleLayout::int16_iq(), false).unwrap();
         assert_eq!(out, vec![c(258.0, -2.0), c(-32768.0, 32767.0)]);
         assert_eq!(generic(&raw, &SampleLayout::int16_iq()), out);
-        let big = SampleLayout { little_endian: false, ..SampleLayout::int16_iq() };
-        assert_eq!(decode_to_vec(&raw, &big, false).unwrap(), vec![c(513.0, -257.0), c(128.0, -129.0)]);
+        let big = SampleLayout {
+            little_endian: false,
+            ..SampleLayout::int16_iq()
+        };
+        assert_eq!(
+            decode_to_vec(&raw, &big, false).unwrap(),
+            vec![c(513.0, -257.0), c(128.0, -129.0)]
+        );
     }
 
     #[test]
@@ -591,19 +688,29 @@ mod tests {
         let out = decode_to_vec(&raw, &SampleLayout::float32_iq(), false).unwrap();
         assert_eq!(out, vec![c(1.5, -2.25), c(0.0, 1e-3)]);
         assert_eq!(generic(&raw, &SampleLayout::float32_iq()), out);
-        assert_eq!(decode_to_vec(&raw, &SampleLayout::float32_iq(), true).unwrap()[0], c(1.5, 2.25));
+        assert_eq!(
+            decode_to_vec(&raw, &SampleLayout::float32_iq(), true).unwrap()[0],
+            c(1.5, 2.25)
+        );
     }
 
     #[test]
     fn two_bit_msb_first_tca() {
         // 0b00_01_10_11: x = 0, 1, -2, -1 -> 2x+1 = 1, 3, -3, -1
-        let out = decode_to_vec(&[0b0001_1011, 0b1110_0100], &SampleLayout::two_bit(), false).unwrap();
-        assert_eq!(reals(&out), vec![1.0, 3.0, -3.0, -1.0, -1.0, -3.0, 3.0, 1.0]);
+        let out =
+            decode_to_vec(&[0b0001_1011, 0b1110_0100], &SampleLayout::two_bit(), false).unwrap();
+        assert_eq!(
+            reals(&out),
+            vec![1.0, 3.0, -3.0, -1.0, -1.0, -3.0, 3.0, 1.0]
+        );
     }
 
     #[test]
     fn two_bit_reversed_is_lsb_first() {
-        let l = SampleLayout { reversed: true, ..SampleLayout::two_bit() };
+        let l = SampleLayout {
+            reversed: true,
+            ..SampleLayout::two_bit()
+        };
         let out = decode_to_vec(&[0b0001_1011], &l, false).unwrap();
         assert_eq!(reals(&out), vec![-1.0, -3.0, 3.0, 1.0]);
         assert_eq!(generic(&[0b0001_1011], &l), out);
@@ -611,10 +718,14 @@ mod tests {
 
     #[test]
     fn one_bit_msb_first() {
-        let out = decode_to_vec(&[0b1000_0001, 0b0101_0101], &SampleLayout::one_bit(), false).unwrap();
+        let out =
+            decode_to_vec(&[0b1000_0001, 0b0101_0101], &SampleLayout::one_bit(), false).unwrap();
         assert_eq!(
             reals(&out),
-            vec![-1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]
+            vec![
+                -1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0,
+                -1.0
+            ]
         );
     }
 
@@ -651,7 +762,11 @@ mod tests {
         ];
         for (enc, want) in two {
             let l = SampleLayout::packed(1, 1, true, 4, 2, false, enc);
-            assert_eq!(reals(&decode_to_vec(&[0b0001_1011], &l, false).unwrap()), want.to_vec(), "{enc}");
+            assert_eq!(
+                reals(&decode_to_vec(&[0b0001_1011], &l, false).unwrap()),
+                want.to_vec(),
+                "{enc}"
+            );
         }
         let one: [(Encoding, [f32; 2]); 4] = [
             (Encoding::TCA, [1., -1.]),
@@ -669,19 +784,35 @@ mod tests {
     #[test]
     fn word_endianness_and_bit_offset() {
         // 2-byte little-endian word 0x1234 stored as 34 12: bit string 0001 0010 0011 0100
-        let l = SampleLayout { bit_offset: 4, ..SampleLayout::packed(2, 2, true, 3, 4, false, Encoding::OB) };
+        let l = SampleLayout {
+            bit_offset: 4,
+            ..SampleLayout::packed(2, 2, true, 3, 4, false, Encoding::OB)
+        };
         let out = decode_to_vec(&[0x34, 0x12], &l, false).unwrap();
         assert_eq!(reals(&out), vec![2.0 - 8.0, 3.0 - 8.0, 4.0 - 8.0]);
-        let be = SampleLayout { little_endian: false, ..l.clone() };
+        let be = SampleLayout {
+            little_endian: false,
+            ..l.clone()
+        };
         // bit string 0011 0100 0001 0010
-        assert_eq!(reals(&decode_to_vec(&[0x34, 0x12], &be, false).unwrap()), vec![-4.0, -7.0, -6.0]);
+        assert_eq!(
+            reals(&decode_to_vec(&[0x34, 0x12], &be, false).unwrap()),
+            vec![-4.0, -7.0, -6.0]
+        );
     }
 
     #[test]
     fn second_stream_of_a_shared_chunk() {
         // a chunk of one byte holding stream A (4 bits, 2 samples of 2-bit) then stream B (two 2-bit)
-        let b = SampleLayout { bit_offset: 4, samples_per_chunk: 2, ..SampleLayout::two_bit() };
-        assert_eq!(reals(&decode_to_vec(&[0b1111_0001], &b, false).unwrap()), vec![1.0, 3.0]);
+        let b = SampleLayout {
+            bit_offset: 4,
+            samples_per_chunk: 2,
+            ..SampleLayout::two_bit()
+        };
+        assert_eq!(
+            reals(&decode_to_vec(&[0b1111_0001], &b, false).unwrap()),
+            vec![1.0, 3.0]
+        );
     }
 
     #[test]
@@ -692,7 +823,10 @@ mod tests {
         // 12-bit fields straddling byte words: 0xabc, 0xdef in 3 bytes
         let l = SampleLayout::packed(3, 1, true, 2, 12, false, Encoding::OB);
         let out = decode_to_vec(&[0xab, 0xcd, 0xef], &l, false).unwrap();
-        assert_eq!(reals(&out), vec![(0xabc - 2048) as f32, (0xdef - 2048) as f32]);
+        assert_eq!(
+            reals(&out),
+            vec![(0xabc - 2048) as f32, (0xdef - 2048) as f32]
+        );
     }
 
     #[test]
@@ -703,10 +837,16 @@ mod tests {
             raw.extend_from_slice(&v.to_be_bytes());
         }
         let l = SampleLayout::packed(12, 4, false, 3, 32, false, Encoding::TC);
-        assert_eq!(reals(&decode_to_vec(&raw, &l, false).unwrap()), vec![-5.0, 7.0, i32::MIN as f32]);
+        assert_eq!(
+            reals(&decode_to_vec(&raw, &l, false).unwrap()),
+            vec![-5.0, 7.0, i32::MIN as f32]
+        );
         // a 40-bit chunk (IFEN E5 layout, 20 two-bit samples) through the u64 path equals the generic
         let raw: Vec<u8> = (0..50u8).map(|i| i.wrapping_mul(37)).collect();
-        let l = SampleLayout { reversed: true, ..SampleLayout::packed(5, 5, true, 20, 2, false, Encoding::TCA) };
+        let l = SampleLayout {
+            reversed: true,
+            ..SampleLayout::packed(5, 5, true, 20, 2, false, Encoding::TCA)
+        };
         assert_eq!(decode_to_vec(&raw, &l, false).unwrap(), generic(&raw, &l));
     }
 
@@ -721,15 +861,29 @@ mod tests {
                 (x >> 24) as u8
             })
             .collect();
-        let mut layouts: Vec<SampleLayout> = SampleLayout::NAMES.iter().map(|n| SampleLayout::from_name(n).unwrap()).collect();
+        let mut layouts: Vec<SampleLayout> = SampleLayout::NAMES
+            .iter()
+            .map(|n| SampleLayout::from_name(n).unwrap())
+            .collect();
         layouts.push(SampleLayout::packed(2, 1, true, 2, 4, true, Encoding::SMA));
-        layouts.push(SampleLayout::packed(4, 2, false, 2, 16, false, Encoding::TC));
+        layouts.push(SampleLayout::packed(
+            4,
+            2,
+            false,
+            2,
+            16,
+            false,
+            Encoding::TC,
+        ));
         for l in layouts {
             let fast = decode_to_vec(&raw, &l, false).unwrap();
             let slow = generic(&raw, &l);
             assert_eq!(fast.len(), slow.len());
             for (a, b) in fast.iter().zip(&slow) {
-                assert!(a == b || (a.re.is_nan() && b.re.is_nan()) || (a.im.is_nan() && b.im.is_nan()), "{l:?}");
+                assert!(
+                    a == b || (a.re.is_nan() && b.re.is_nan()) || (a.im.is_nan() && b.im.is_nan()),
+                    "{l:?}"
+                );
             }
         }
     }
@@ -744,16 +898,40 @@ mod tests {
     #[test]
     fn errors_are_specific() {
         let e = decode_to_vec(&[0; 7], &SampleLayout::int16_iq(), false).unwrap_err();
-        assert_eq!(e, SampleError::PartialChunk { len: 7, chunk_bytes: 4, leftover: 3 });
+        assert_eq!(
+            e,
+            SampleError::PartialChunk {
+                len: 7,
+                chunk_bytes: 4,
+                leftover: 3
+            }
+        );
         assert!(e.to_string().contains("3 byte(s) left over"), "{e}");
         let e = SampleLayout::from_name("int12").unwrap_err();
-        assert!(e.to_string().contains("int12") && e.to_string().contains("2bit"), "{e}");
-        assert!(matches!(Encoding::from_name("XYZ"), Err(SampleError::UnknownEncoding(_))));
+        assert!(
+            e.to_string().contains("int12") && e.to_string().contains("2bit"),
+            "{e}"
+        );
+        assert!(matches!(
+            Encoding::from_name("XYZ"),
+            Err(SampleError::UnknownEncoding(_))
+        ));
         assert_eq!(Encoding::from_name("tca").unwrap(), Encoding::TCA);
-        let too_many = SampleLayout { samples_per_chunk: 5, ..SampleLayout::two_bit() };
-        assert!(matches!(too_many.validate(), Err(SampleError::InvalidLayout(_))));
-        let fp16 = SampleLayout { quantization_bits: 16, ..SampleLayout::float32_iq() };
-        assert!(matches!(fp16.validate(), Err(SampleError::Unsupported(m)) if m.contains("float32")));
+        let too_many = SampleLayout {
+            samples_per_chunk: 5,
+            ..SampleLayout::two_bit()
+        };
+        assert!(matches!(
+            too_many.validate(),
+            Err(SampleError::InvalidLayout(_))
+        ));
+        let fp16 = SampleLayout {
+            quantization_bits: 16,
+            ..SampleLayout::float32_iq()
+        };
+        assert!(
+            matches!(fp16.validate(), Err(SampleError::Unsupported(m)) if m.contains("float32"))
+        );
         let wide = SampleLayout::packed(16, 16, true, 1, 8, false, Encoding::TC);
         assert!(matches!(wide.validate(), Err(SampleError::Unsupported(_))));
         let odd = SampleLayout::packed(3, 2, true, 1, 8, false, Encoding::TC);
@@ -762,7 +940,10 @@ mod tests {
 
     #[test]
     fn from_name_knows_every_named_format() {
-        assert_eq!(SampleLayout::from_name("INT16_IQ").unwrap(), SampleLayout::int16_iq());
+        assert_eq!(
+            SampleLayout::from_name("INT16_IQ").unwrap(),
+            SampleLayout::int16_iq()
+        );
         for n in SampleLayout::NAMES {
             SampleLayout::from_name(n).unwrap().validate().unwrap();
         }
@@ -773,7 +954,9 @@ mod tests {
     #[test]
     #[ignore]
     fn throughput() {
-        let raw: Vec<u8> = (0..16_000_000u32).map(|i| (i.wrapping_mul(2654435761) >> 24) as u8).collect();
+        let raw: Vec<u8> = (0..16_000_000u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 24) as u8)
+            .collect();
         for name in SampleLayout::NAMES {
             let l = SampleLayout::from_name(name).unwrap();
             let mut out = Vec::with_capacity(raw.len() * 8);

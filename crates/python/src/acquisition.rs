@@ -31,9 +31,16 @@ fn acquire<'py>(
     threads: usize,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let n = prn.len()?;
-    let lengths = [doppler_center_hz.len()?, doppler_halfwidth_hz.len()?, code_center_chips.len()?, code_halfwidth_chips.len()?];
+    let lengths = [
+        doppler_center_hz.len()?,
+        doppler_halfwidth_hz.len()?,
+        code_center_chips.len()?,
+        code_halfwidth_chips.len()?,
+    ];
     if lengths.iter().any(|&l| l != n) {
-        return Err(PyValueError::new_err(format!("search-space columns differ in length: {n} PRNs, {lengths:?}")));
+        return Err(PyValueError::new_err(format!(
+            "search-space columns differ in length: {n} PRNs, {lengths:?}"
+        )));
     }
     let spaces: Vec<SearchSpace> = (0..n)
         .map(|i| {
@@ -50,7 +57,11 @@ fn acquire<'py>(
     let config = AcquisitionConfig {
         coherent_ms,
         noncoherent,
-        doppler_step_hz: if doppler_step_hz.is_nan() { None } else { Some(doppler_step_hz) },
+        doppler_step_hz: if doppler_step_hz.is_nan() {
+            None
+        } else {
+            Some(doppler_step_hz)
+        },
         false_alarm_probability,
         keep_surface,
         threads,
@@ -75,11 +86,17 @@ fn acquire<'py>(
             d.set_item("noise_floor", r.noise_floor)?;
             d.set_item("effective_noncoherent", r.effective_noncoherent)?;
             d.set_item("cells", r.cells)?;
-            d.set_item("doppler_bins_hz", r.doppler_bins_hz.clone().into_pyarray(py))?;
+            d.set_item(
+                "doppler_bins_hz",
+                r.doppler_bins_hz.clone().into_pyarray(py),
+            )?;
             d.set_item("samples_per_code", r.samples_per_code)?;
             if !r.surface.is_empty() {
                 let rows = r.doppler_bins_hz.len();
-                let surface = r.surface.into_pyarray(py).reshape([rows, r.samples_per_code])?;
+                let surface = r
+                    .surface
+                    .into_pyarray(py)
+                    .reshape([rows, r.samples_per_code])?;
                 d.set_item("surface", surface)?;
             }
             Ok(d)

@@ -6,7 +6,9 @@ use numpy::{PyReadonlyArray, PyUntypedArrayMethods};
 
 /// The elements of an array in row-major order as a slice: borrowed when the array is C-contiguous,
 /// copied otherwise.
-pub fn contiguous<'a, T: numpy::Element + Clone, D: Dimension>(array: &'a PyReadonlyArray<'_, T, D>) -> Cow<'a, [T]> {
+pub fn contiguous<'a, T: numpy::Element + Clone, D: Dimension>(
+    array: &'a PyReadonlyArray<'_, T, D>,
+) -> Cow<'a, [T]> {
     if array.is_c_contiguous() {
         if let Ok(slice) = array.as_slice() {
             return Cow::Borrowed(slice);

@@ -7,7 +7,8 @@ use pyo3::prelude::*;
 /// ca_code(prn) -> int8 array of the 1023 ±1 chips of the PRN's C/A code (IS-GPS-200 Table 3-I).
 #[pyfunction]
 fn ca_code(py: Python<'_>, prn: u8) -> PyResult<Bound<'_, PyArray1<i8>>> {
-    let code = codes::ca_code(prn).ok_or_else(|| PyValueError::new_err(format!("PRN {prn} has no C/A code (1 to 37)")))?;
+    let code = codes::ca_code(prn)
+        .ok_or_else(|| PyValueError::new_err(format!("PRN {prn} has no C/A code (1 to 37)")))?;
     Ok(code.to_vec().into_pyarray(py))
 }
 
@@ -22,11 +23,15 @@ fn sample_code(
     code_rate_cps: f64,
     count: usize,
 ) -> PyResult<Bound<'_, PyArray1<f32>>> {
-    let code = codes::ca_code(prn).ok_or_else(|| PyValueError::new_err(format!("PRN {prn} has no C/A code (1 to 37)")))?;
+    let code = codes::ca_code(prn)
+        .ok_or_else(|| PyValueError::new_err(format!("PRN {prn} has no C/A code (1 to 37)")))?;
     if !(fs_hz > 0.0) {
-        return Err(PyValueError::new_err(format!("the sampling rate must be positive, not {fs_hz}")));
+        return Err(PyValueError::new_err(format!(
+            "the sampling rate must be positive, not {fs_hz}"
+        )));
     }
-    let sampled = py.detach(|| replica::sample_code(&code, fs_hz, code_phase_chips, code_rate_cps, count));
+    let sampled =
+        py.detach(|| replica::sample_code(&code, fs_hz, code_phase_chips, code_rate_cps, count));
     Ok(sampled.into_pyarray(py))
 }
 

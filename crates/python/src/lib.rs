@@ -6,8 +6,8 @@
 use pyo3::prelude::*;
 
 mod acquisition;
-mod block;
 mod arrays;
+mod block;
 mod codes;
 mod samples;
 mod sim;

@@ -31,7 +31,8 @@ fn decode_samples<'py>(
     conjugate: bool,
     reversed: bool,
 ) -> PyResult<Bound<'py, PyArray1<Complex32>>> {
-    let encoding = Encoding::from_name(encoding).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let encoding =
+        Encoding::from_name(encoding).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let layout = SampleLayout {
         chunk_bytes,
         word_bytes,
@@ -43,9 +44,9 @@ fn decode_samples<'py>(
         encoding,
         reversed,
     };
-    let bytes = raw
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("decode_samples needs a contiguous 1-D uint8 array of raw bytes"))?;
+    let bytes = raw.as_slice().map_err(|_| {
+        PyValueError::new_err("decode_samples needs a contiguous 1-D uint8 array of raw bytes")
+    })?;
     let out = py.detach(|| {
         let mut out = Vec::new();
         decode(bytes, &layout, conjugate, &mut out).map(|_| out)

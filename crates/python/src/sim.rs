@@ -1,5 +1,7 @@
 //! Bindings of indoorgnss_core::synth::paths (the simulator's IF engine).
-use indoorgnss_core::synth::paths::{quantize_i16, quantize_i8, synthesize_paths as synthesize, FrontEndConfig, PathTrack};
+use indoorgnss_core::synth::paths::{
+    quantize_i16, quantize_i8, synthesize_paths as synthesize, FrontEndConfig, PathTrack,
+};
 use num_complex::Complex32;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
@@ -62,35 +64,58 @@ fn synthesize_paths<'py>(
     count: usize,
 ) -> PyResult<Bound<'py, PyArray1<Complex32>>> {
     let n = prn.len()?;
-    let columns = [t0_s.len()?, dt_s.len()?, track_lengths.len()?, bits_lengths.len()?, bits_first_index.len()?, bit_origin_chips.len()?];
+    let columns = [
+        t0_s.len()?,
+        dt_s.len()?,
+        track_lengths.len()?,
+        bits_lengths.len()?,
+        bits_first_index.len()?,
+        bit_origin_chips.len()?,
+    ];
     if columns.iter().any(|&c| c != n) {
-        return Err(PyValueError::new_err(format!("per-path columns differ in length: {n} PRNs, {columns:?}")));
+        return Err(PyValueError::new_err(format!(
+            "per-path columns differ in length: {n} PRNs, {columns:?}"
+        )));
     }
     let lengths = to_vec(&track_lengths);
     let code = split(&to_vec(&code_chips), &lengths, "code_chips")?;
     let carrier = split(&to_vec(&carrier_cycles), &lengths, "carrier_cycles")?;
     let amp = split(&to_vec(&amplitude), &lengths, "amplitude")?;
     let bit_pieces = split(&to_vec(&bits), &to_vec(&bits_lengths), "bits")?;
-    let (prn, t0, dt, first, origin) = (prn.as_array(), t0_s.as_array(), dt_s.as_array(), bits_first_index.as_array(), bit_origin_chips.as_array());
+    let (prn, t0, dt, first, origin) = (
+        prn.as_array(),
+        t0_s.as_array(),
+        dt_s.as_array(),
+        bits_first_index.as_array(),
+        bit_origin_chips.as_array(),
+    );
     let paths: Vec<PathTrack> = code
         .into_iter()
         .zip(carrier)
         .zip(amp)
         .zip(bit_pieces)
         .enumerate()
-        .map(|(i, (((code_chips, carrier_cycles), amplitude), bits))| PathTrack {
-            prn: prn[i],
-            t0_s: t0[i],
-            dt_s: dt[i],
-            code_chips,
-            carrier_cycles,
-            amplitude,
-            bits,
-            bits_first_index: first[i],
-            bit_origin_chips: origin[i],
-        })
+        .map(
+            |(i, (((code_chips, carrier_cycles), amplitude), bits))| PathTrack {
+                prn: prn[i],
+                t0_s: t0[i],
+                dt_s: dt[i],
+                code_chips,
+                carrier_cycles,
+                amplitude,
+                bits,
+                bits_first_index: first[i],
+                bit_origin_chips: origin[i],
+            },
+        )
         .collect();
-    let config = FrontEndConfig { fs_hz, if_hz, noise_sigma, seed, stream_id };
+    let config = FrontEndConfig {
+        fs_hz,
+        if_hz,
+        noise_sigma,
+        seed,
+        stream_id,
+    };
     let samples = py
         .detach(|| synthesize(&paths, &config, first_sample, count))
         .map_err(PyValueError::new_err)?;
@@ -101,7 +126,12 @@ fn synthesize_paths<'py>(
 /// clipped_fraction): round(x·gain) half away from zero, saturated to the type's range; the clipped
 /// fraction is over all 2·len components.
 #[pyfunction]
-fn quantize<'py>(py: Python<'py>, samples: PyReadonlyArray1<'py, Complex32>, gain: f32, bits: u32) -> PyResult<(Bound<'py, PyAny>, f64)> {
+fn quantize<'py>(
+    py: Python<'py>,
+    samples: PyReadonlyArray1<'py, Complex32>,
+    gain: f32,
+    bits: u32,
+) -> PyResult<(Bound<'py, PyAny>, f64)> {
     let samples = crate::arrays::contiguous(&samples);
     let slice = &samples[..];
     let components = (2 * slice.len()).max(1) as f64;
@@ -116,7 +146,9 @@ fn quantize<'py>(py: Python<'py>, samples: PyReadonlyArray1<'py, Complex32>, gai
             let clipped = py.detach(|| quantize_i8(slice, gain, &mut out));
             Ok((out.into_pyarray(py).into_any(), clipped as f64 / components))
         }
-        other => Err(PyValueError::new_err(format!("quantization to {other} bits: only 8 and 16 are supported"))),
+        other => Err(PyValueError::new_err(format!(
+            "quantization to {other} bits: only 8 and 16 are supported"
+        ))),
     }
 }
 

@@ -25,9 +25,18 @@ fn synthesize_tone<'py>(
     first_sample: u64,
     count: usize,
 ) -> PyResult<Bound<'py, PyArray1<Complex32>>> {
-    let columns = [prn.len()?, doppler_hz.len()?, code_phase_chips.len()?, cn0_dbhz.len()?, carrier_phase_rad.len()?, with_data.len()?];
+    let columns = [
+        prn.len()?,
+        doppler_hz.len()?,
+        code_phase_chips.len()?,
+        cn0_dbhz.len()?,
+        carrier_phase_rad.len()?,
+        with_data.len()?,
+    ];
     if columns.iter().any(|&n| n != columns[0]) {
-        return Err(PyValueError::new_err(format!("satellite columns differ in length: {columns:?}")));
+        return Err(PyValueError::new_err(format!(
+            "satellite columns differ in length: {columns:?}"
+        )));
     }
     let satellites: Vec<ToneSatellite> = (0..columns[0])
         .map(|i| ToneSatellite {
@@ -39,7 +48,12 @@ fn synthesize_tone<'py>(
             with_data: with_data.as_array()[i],
         })
         .collect();
-    let config = ToneSignalConfig { fs_hz, if_hz, noise_sigma, seed };
+    let config = ToneSignalConfig {
+        fs_hz,
+        if_hz,
+        noise_sigma,
+        seed,
+    };
     let samples = py
         .detach(|| synthesize(&satellites, &config, first_sample, count))
         .map_err(PyValueError::new_err)?;

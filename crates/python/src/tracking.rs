@@ -14,7 +14,9 @@ fn config_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<TrackingConfig> {
         let k: String = key.extract()?;
         macro_rules! set {
             ($field:ident) => {
-                c.$field = value.extract().map_err(|_| PyValueError::new_err(format!("tracking config {}: wrong type", k)))?
+                c.$field = value.extract().map_err(|_| {
+                    PyValueError::new_err(format!("tracking config {}: wrong type", k))
+                })?
             };
         }
         match k.as_str() {
@@ -50,10 +52,18 @@ fn config_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<TrackingConfig> {
                 c.dll_discriminator = match s.as_str() {
                     "envelope" => DllDiscriminator::Envelope,
                     "power" => DllDiscriminator::Power,
-                    _ => return Err(PyValueError::new_err(format!("dll_discriminator must be 'envelope' or 'power', not {s:?}"))),
+                    _ => {
+                        return Err(PyValueError::new_err(format!(
+                            "dll_discriminator must be 'envelope' or 'power', not {s:?}"
+                        )))
+                    }
                 }
             }
-            _ => return Err(PyKeyError::new_err(format!("unknown tracking config field {k:?}"))),
+            _ => {
+                return Err(PyKeyError::new_err(format!(
+                    "unknown tracking config field {k:?}"
+                )))
+            }
         }
     }
     Ok(c)
@@ -80,20 +90,37 @@ impl PyTrackingChannel {
         config: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let config = config_from_dict(config)?;
-        let inner = core_tracking::TrackingChannel::new(prn, fs_hz, if_hz, initial_doppler_hz, initial_code_phase_chips, config)
-            .map_err(PyValueError::new_err)?;
+        let inner = core_tracking::TrackingChannel::new(
+            prn,
+            fs_hz,
+            if_hz,
+            initial_doppler_hz,
+            initial_code_phase_chips,
+            config,
+        )
+        .map_err(PyValueError::new_err)?;
         Ok(PyTrackingChannel { inner })
     }
 
-    fn process<'py>(&mut self, py: Python<'py>, samples: PyReadonlyArray1<'py, Complex32>, first_sample_index: u64) -> PyResult<Bound<'py, PyDict>> {
+    fn process<'py>(
+        &mut self,
+        py: Python<'py>,
+        samples: PyReadonlyArray1<'py, Complex32>,
+        first_sample_index: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let samples = crate::arrays::contiguous(&samples);
         let slice = &samples[..];
         let inner = &mut self.inner;
-        let records = py.detach(|| inner.process(slice, first_sample_index)).map_err(PyValueError::new_err)?;
+        let records = py
+            .detach(|| inner.process(slice, first_sample_index))
+            .map_err(PyValueError::new_err)?;
         let d = PyDict::new(py);
         macro_rules! column {
             ($name:literal, $f:expr) => {
-                d.set_item($name, records.iter().map($f).collect::<Vec<_>>().into_pyarray(py))?
+                d.set_item(
+                    $name,
+                    records.iter().map($f).collect::<Vec<_>>().into_pyarray(py),
+                )?
             };
         }
         column!("epoch_sample", |r| r.epoch_sample);
@@ -123,7 +150,8 @@ impl PyTrackingChannel {
     /// reacquire(doppler_hz, code_delay_chips, reference_sample): restart in pull-in from an
     /// (assisted) acquisition made on samples starting at stream index `reference_sample`.
     fn reacquire(&mut self, doppler_hz: f64, code_delay_chips: f64, reference_sample: u64) {
-        self.inner.reacquire(doppler_hz, code_delay_chips, reference_sample);
+        self.inner
+            .reacquire(doppler_hz, code_delay_chips, reference_sample);
     }
 
     /// predict(sample) -> (code_delay_chips, doppler_hz) at stream index `sample`.
@@ -190,7 +218,12 @@ fn tracking_default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 }
 
 fn design(pll_order: u8, pll_bandwidth_hz: f64) -> CarrierLoopDesign {
-    CarrierLoopDesign { pll_order, pll_bn_hz: pll_bandwidth_hz, fll_order: 2, fll_bn_hz: 0.0 }
+    CarrierLoopDesign {
+        pll_order,
+        pll_bn_hz: pll_bandwidth_hz,
+        fll_order: 2,
+        fll_bn_hz: 0.0,
+    }
 }
 
 /// pll_noise_bandwidth(pll_order, pll_bandwidth_hz, integration_s) -> the measured one-sided noise

@@ -53,7 +53,7 @@ def run_point(
     rng = np.random.default_rng(seed)
     halfwidth = settings.doppler_halfwidth_hz
     detections = false_alarms = cells = 0
-    for trial in range(trials):
+    for _trial in range(trials):
         truth = TestSatellite(
             prn=1,
             doppler_hz=float(rng.uniform(-halfwidth, halfwidth) * 0.95),

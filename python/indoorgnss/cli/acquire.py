@@ -13,17 +13,78 @@ from indoorgnss.cli.tables import acquisition_table, print_table
 @click.command()
 @click.argument("path", type=click.Path(dir_okay=False))
 @if_input_options
-@click.option("--start", "start_s", type=float, default=0.0, show_default=True, help="Time into the recording at which the search starts, s.")
-@click.option("--coherent-ms", type=click.IntRange(1, 10), default=1, show_default=True, help="Coherent integration time, ms (1 to 10).")
-@click.option("--noncoherent", type=click.IntRange(1, 1000), default=10, show_default=True, help="Number of coherent sums added in power.")
-@click.option("--doppler-range", "doppler_halfwidth_hz", type=float, default=10_000.0, show_default=True, help="Search Doppler from minus to plus this value, Hz.")
-@click.option("--doppler-step", "doppler_step_hz", type=float, default=None, help="Doppler bin spacing, Hz [default: 1/(2 x coherent time), 500 Hz at 1 ms].")
-@click.option("--pfa", "false_alarm_probability", type=float, default=1e-3, show_default=True, help="False-alarm probability of the search of one PRN (sets the threshold).")
+@click.option(
+    "--start",
+    "start_s",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Time into the recording at which the search starts, s.",
+)
+@click.option(
+    "--coherent-ms",
+    type=click.IntRange(1, 10),
+    default=1,
+    show_default=True,
+    help="Coherent integration time, ms (1 to 10).",
+)
+@click.option(
+    "--noncoherent",
+    type=click.IntRange(1, 1000),
+    default=10,
+    show_default=True,
+    help="Number of coherent sums added in power.",
+)
+@click.option(
+    "--doppler-range",
+    "doppler_halfwidth_hz",
+    type=float,
+    default=10_000.0,
+    show_default=True,
+    help="Search Doppler from minus to plus this value, Hz.",
+)
+@click.option(
+    "--doppler-step",
+    "doppler_step_hz",
+    type=float,
+    default=None,
+    help="Doppler bin spacing, Hz [default: 1/(2 x coherent time), 500 Hz at 1 ms].",
+)
+@click.option(
+    "--pfa",
+    "false_alarm_probability",
+    type=float,
+    default=1e-3,
+    show_default=True,
+    help="False-alarm probability of the search of one PRN (sets the threshold).",
+)
 @click.option("--prn", "prn_list", default=None, help="PRNs to search, e.g. 1,3,7-9 [default: 1-32].")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list with one object per PRN instead of a table.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="Write a PNG of the metric per PRN and the strongest satellite's correlation surface.")
-def acquire(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, start_s, coherent_ms, noncoherent,
-            doppler_halfwidth_hz, doppler_step_hz, false_alarm_probability, prn_list, as_json, plot_path):
+@click.option(
+    "--plot",
+    "plot_path",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Write a PNG of the metric per PRN and the strongest satellite's correlation surface.",
+)
+def acquire(
+    path,
+    metadata,
+    stream_id,
+    fs_hz,
+    if_hz,
+    sample_format,
+    conjugate,
+    start_s,
+    coherent_ms,
+    noncoherent,
+    doppler_halfwidth_hz,
+    doppler_step_hz,
+    false_alarm_probability,
+    prn_list,
+    as_json,
+    plot_path,
+):
     """Search the IF recording PATH for GPS L1 C/A signals (cold start: every PRN, code delay and Doppler bin).
 
     Describe PATH either with --metadata (an ION GNSS SDR metadata file) or with --fs, --if and --format.
@@ -41,14 +102,23 @@ def acquire(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, s
         doppler_step_hz=doppler_step_hz,
         false_alarm_probability=false_alarm_probability,
     )
-    source = open_if(path, fs_hz=fs_hz, if_hz=if_hz, sample_format=sample_format, conjugate=conjugate,
-                     metadata=metadata, stream=stream_id)
+    source = open_if(
+        path,
+        fs_hz=fs_hz,
+        if_hz=if_hz,
+        sample_format=sample_format,
+        conjugate=conjugate,
+        metadata=metadata,
+        stream=stream_id,
+    )
     results = acquire_source(source, prns, settings, start_s=start_s)
     if as_json:
         click.echo(json.dumps([r.to_record() for r in results], indent=1))
     else:
-        title = (f"{path}: fs {source.fs_hz / 1e6:g} MHz, IF {source.if_hz / 1e6:g} MHz, "
-                 f"{coherent_ms} ms x {noncoherent}, Pfa {false_alarm_probability:g}")
+        title = (
+            f"{path}: fs {source.fs_hz / 1e6:g} MHz, IF {source.if_hz / 1e6:g} MHz, "
+            f"{coherent_ms} ms x {noncoherent}, Pfa {false_alarm_probability:g}"
+        )
         print_table(acquisition_table(results, title))
     if plot_path:
         from indoorgnss.receiver.acquisition_plot import plot_acquisition

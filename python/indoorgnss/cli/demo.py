@@ -21,8 +21,16 @@ DEMO_SATELLITES = (
 
 @click.command()
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the noise and data bits.")
-@click.option("--coherent-ms", type=click.IntRange(1, 10), default=1, show_default=True, help="Coherent integration time, ms.")
-@click.option("--noncoherent", type=click.IntRange(1, 100), default=10, show_default=True, help="Number of coherent sums added in power.")
+@click.option(
+    "--coherent-ms", type=click.IntRange(1, 10), default=1, show_default=True, help="Coherent integration time, ms."
+)
+@click.option(
+    "--noncoherent",
+    type=click.IntRange(1, 100),
+    default=10,
+    show_default=True,
+    help="Number of coherent sums added in power.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 def demo(seed, coherent_ms, noncoherent, as_json):
     """Synthesize 5 MHz complex samples (IF 0.42 MHz) of six satellites at 36 to 47 dB-Hz, search all 32 PRNs
@@ -39,8 +47,10 @@ def demo(seed, coherent_ms, noncoherent, as_json):
     if as_json:
         click.echo(json.dumps([r.to_record() for r in results], indent=1))
         return
-    title = (f"demo: synthetic 5 MHz I/Q, IF 0.42 MHz, {len(satellites)} satellites; "
-             f"acquisition {coherent_ms} ms x {noncoherent}, ±10 kHz")
+    title = (
+        f"demo: synthetic 5 MHz I/Q, IF 0.42 MHz, {len(satellites)} satellites; "
+        f"acquisition {coherent_ms} ms x {noncoherent}, ±10 kHz"
+    )
     print_table(acquisition_table(results, title, truth=truth))
     found = sum(r.detected and r.prn in truth for r in results)
     false = sum(r.detected and r.prn not in truth for r in results)

@@ -35,12 +35,30 @@ def if_input_options(function):
     from indoorgnss.io.ifdata import SAMPLE_FORMATS
 
     options = [
-        click.option("--metadata", type=click.Path(dir_okay=False), help="ION GNSS SDR metadata file (.sdrx/.smfx) that describes PATH; gives rate, IF and format."),
-        click.option("--stream", "stream_id", help="Stream id in the metadata file (needed when the file holds several streams)."),
+        click.option(
+            "--metadata",
+            type=click.Path(dir_okay=False),
+            help="ION GNSS SDR metadata file (.sdrx/.smfx) that describes PATH; gives rate, IF and format.",
+        ),
+        click.option(
+            "--stream", "stream_id", help="Stream id in the metadata file (needed when the file holds several streams)."
+        ),
         click.option("--fs", "fs_hz", type=float, help="Sampling rate, Hz (without --metadata)."),
-        click.option("--if", "if_hz", type=float, help="Intermediate frequency, Hz: the carrier of a zero-Doppler signal in the samples (without --metadata)."),
-        click.option("--format", "sample_format", type=click.Choice(list(SAMPLE_FORMATS)), help="Sample format (without --metadata): int8 real, int8-iq, int16-iq little-endian, float32-iq, 2bit (4 a byte, MSB first, levels ±1/±3), 1bit (8 a byte, MSB first)."),
-        click.option("--conjugate", is_flag=True, help="Conjugate complex samples (I − jQ), as PocketSDR recordings need."),
+        click.option(
+            "--if",
+            "if_hz",
+            type=float,
+            help="Intermediate frequency, Hz: the carrier of a zero-Doppler signal in the samples (without --metadata).",
+        ),
+        click.option(
+            "--format",
+            "sample_format",
+            type=click.Choice(list(SAMPLE_FORMATS)),
+            help="Sample format (without --metadata): int8 real, int8-iq, int16-iq little-endian, float32-iq, 2bit (4 a byte, MSB first, levels ±1/±3), 1bit (8 a byte, MSB first).",
+        ),
+        click.option(
+            "--conjugate", is_flag=True, help="Conjugate complex samples (I − jQ), as PocketSDR recordings need."
+        ),
     ]
     for option in reversed(options):
         function = option(function)

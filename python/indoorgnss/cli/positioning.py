@@ -34,47 +34,111 @@ def load_observations(obs: Path, nav: Path | None):
     return table, navigation
 
 
-def _config(weighting: str, sigma_pr: float, sigma_doppler: float, cn0_zenith: float, cn0_mask: float,
-            elevation_mask: float, exclude: bool) -> SolverConfig:
+def _config(
+    weighting: str,
+    sigma_pr: float,
+    sigma_doppler: float,
+    cn0_zenith: float,
+    cn0_mask: float,
+    elevation_mask: float,
+    exclude: bool,
+) -> SolverConfig:
     """The solver configuration of the command-line options (ConfigurationError on bad values)."""
     if not 0.0 <= elevation_mask < 90.0:
         raise ConfigurationError(f"--elevation-mask {elevation_mask}: expected 0 to 90 degrees")
-    return SolverConfig(weighting=WeightingConfig(weighting, sigma_pr, sigma_doppler, cn0_zenith),
-                        cn0_mask_dbhz=cn0_mask if cn0_mask > 0 else None, elevation_mask_deg=elevation_mask,
-                        exclude_outliers=exclude)
+    return SolverConfig(
+        weighting=WeightingConfig(weighting, sigma_pr, sigma_doppler, cn0_zenith),
+        cn0_mask_dbhz=cn0_mask if cn0_mask > 0 else None,
+        elevation_mask_deg=elevation_mask,
+        exclude_outliers=exclude,
+    )
 
 
 def _common(function):
     """The options shared by ``position`` and ``velocity``."""
     options = [
         click.argument("obs", type=click.Path(exists=True, dir_okay=False, path_type=Path)),
-        click.option("--nav", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
-                     help="RINEX 2.10/2.11/3.0x GPS navigation file (default for UBX input: its own subframes)."),
-        click.option("--weighting", type=click.Choice(["identical", "elevation", "cn0"]), default="identical", show_default=True,
-                     help="Weighting model (thesis Eq 5-2, 5-4, 5-6); dimensionless cofactor."),
-        click.option("--sigma-pseudorange", "sigma_pr", type=float, default=5.0, show_default=True,
-                     help="Pseudorange standard deviation at the zenith, m (thesis Table 5.3)."),
-        click.option("--sigma-doppler", type=float, default=0.2, show_default=True,
-                     help="Doppler standard deviation at the zenith, Hz (thesis Table 5.3)."),
-        click.option("--cn0-zenith", type=float, default=50.0, show_default=True,
-                     help="C/N0 at the zenith for the cn0 model, dB-Hz."),
-        click.option("--cn0-mask", type=float, default=25.0, show_default=True,
-                     help="C/N0 pre-filter: drop observations below this, dB-Hz (0 disables)."),
-        click.option("--elevation-mask", type=float, default=10.0, show_default=True,
-                     help="Elevation mask, degrees."),
-        click.option("--exclude-outliers/--keep-outliers", default=False, show_default=True,
-                     help="Exclude observations failing the residual test (|w| > 3.29, dimensionless) or only flag them."),
-        click.option("--truth", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
-                     help="Truth CSV: GPS week, seconds of week (s), latitude (deg), longitude (deg), height (m)."),
-        click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                     help="Output trajectory CSV (SI units; default OBS-name.position.csv / .velocity.csv in the current folder)."),
+        click.option(
+            "--nav",
+            type=click.Path(exists=True, dir_okay=False, path_type=Path),
+            default=None,
+            help="RINEX 2.10/2.11/3.0x GPS navigation file (default for UBX input: its own subframes).",
+        ),
+        click.option(
+            "--weighting",
+            type=click.Choice(["identical", "elevation", "cn0"]),
+            default="identical",
+            show_default=True,
+            help="Weighting model (thesis Eq 5-2, 5-4, 5-6); dimensionless cofactor.",
+        ),
+        click.option(
+            "--sigma-pseudorange",
+            "sigma_pr",
+            type=float,
+            default=5.0,
+            show_default=True,
+            help="Pseudorange standard deviation at the zenith, m (thesis Table 5.3).",
+        ),
+        click.option(
+            "--sigma-doppler",
+            type=float,
+            default=0.2,
+            show_default=True,
+            help="Doppler standard deviation at the zenith, Hz (thesis Table 5.3).",
+        ),
+        click.option(
+            "--cn0-zenith",
+            type=float,
+            default=50.0,
+            show_default=True,
+            help="C/N0 at the zenith for the cn0 model, dB-Hz.",
+        ),
+        click.option(
+            "--cn0-mask",
+            type=float,
+            default=25.0,
+            show_default=True,
+            help="C/N0 pre-filter: drop observations below this, dB-Hz (0 disables).",
+        ),
+        click.option("--elevation-mask", type=float, default=10.0, show_default=True, help="Elevation mask, degrees."),
+        click.option(
+            "--exclude-outliers/--keep-outliers",
+            default=False,
+            show_default=True,
+            help="Exclude observations failing the residual test (|w| > 3.29, dimensionless) or only flag them.",
+        ),
+        click.option(
+            "--truth",
+            type=click.Path(exists=True, dir_okay=False, path_type=Path),
+            default=None,
+            help="Truth CSV: GPS week, seconds of week (s), latitude (deg), longitude (deg), height (m).",
+        ),
+        click.option(
+            "--out",
+            type=click.Path(dir_okay=False, path_type=Path),
+            default=None,
+            help="Output trajectory CSV (SI units; default OBS-name.position.csv / .velocity.csv in the current folder).",
+        ),
     ]
     for option in reversed(options):
         function = option(function)
     return function
 
 
-def _run(velocity: bool, obs, nav, weighting, sigma_pr, sigma_doppler, cn0_zenith, cn0_mask, elevation_mask, exclude_outliers, truth, out):
+def _run(
+    velocity: bool,
+    obs,
+    nav,
+    weighting,
+    sigma_pr,
+    sigma_doppler,
+    cn0_zenith,
+    cn0_mask,
+    elevation_mask,
+    exclude_outliers,
+    truth,
+    out,
+):
     """Read, solve every epoch, write the trajectory CSV, and print the summary and, with a truth file, the
     position errors (m) or, for ``velocity``, the velocity errors (m/s) against it."""
     config = _config(weighting, sigma_pr, sigma_doppler, cn0_zenith, cn0_mask, elevation_mask, exclude_outliers)
@@ -99,15 +163,19 @@ def _run(velocity: bool, obs, nav, weighting, sigma_pr, sigma_doppler, cn0_zenit
     click.echo(f"{solved} of {len(trajectory)} epochs solved; wrote {out}")
     if truth_table is not None and velocity:
         result = evaluate_velocity(trajectory, truth_table)
-        click.echo(f"availability {100 * result.availability:.1f} % of {result.truth_epochs} truth epochs; "
-                   f"RMS velocity error horizontal {result.rms_horizontal_mps:.3f} m/s, vertical {result.rms_vertical_mps:.3f} m/s, "
-                   f"3D {result.rms_3d_mps:.3f} m/s ({result.compared} epochs compared; truth velocity by central "
-                   f"differences of the truth positions)")
+        click.echo(
+            f"availability {100 * result.availability:.1f} % of {result.truth_epochs} truth epochs; "
+            f"RMS velocity error horizontal {result.rms_horizontal_mps:.3f} m/s, vertical {result.rms_vertical_mps:.3f} m/s, "
+            f"3D {result.rms_3d_mps:.3f} m/s ({result.compared} epochs compared; truth velocity by central "
+            f"differences of the truth positions)"
+        )
     elif truth_table is not None:
         result = evaluate(trajectory, truth_table)
-        click.echo(f"availability {100 * result.availability:.1f} % of {result.truth_epochs} truth epochs; "
-                   f"RMS error horizontal {result.rms_horizontal_m:.2f} m, vertical {result.rms_vertical_m:.2f} m, "
-                   f"3D {result.rms_3d_m:.2f} m ({result.compared} epochs compared)")
+        click.echo(
+            f"availability {100 * result.availability:.1f} % of {result.truth_epochs} truth epochs; "
+            f"RMS error horizontal {result.rms_horizontal_m:.2f} m, vertical {result.rms_vertical_m:.2f} m, "
+            f"3D {result.rms_3d_m:.2f} m ({result.compared} epochs compared)"
+        )
 
 
 @click.command("position")

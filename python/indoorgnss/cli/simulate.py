@@ -9,8 +9,12 @@ from indoorgnss.errors import ConfigurationError
 
 @click.command()
 @click.argument("scenario_file", required=False, type=click.Path(dir_okay=False))
-@click.option("--preset", "preset_name", default=None, help="Run a named preset instead of a scenario file (see --list-presets).")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None, help="Output folder (created if missing).")
+@click.option(
+    "--preset", "preset_name", default=None, help="Run a named preset instead of a scenario file (see --list-presets)."
+)
+@click.option(
+    "--out", "out_dir", type=click.Path(file_okay=False), default=None, help="Output folder (created if missing)."
+)
 @click.option("--duration", "duration_s", type=float, default=None, help="Override the scenario's duration, s.")
 @click.option("--seed", type=int, default=None, help="Override the scenario's random seed (noise, fading, oscillator).")
 @click.option("--list-presets", is_flag=True, help="List the named presets and exit.")
@@ -25,7 +29,8 @@ def simulate(scenario_file, preset_name, out_dir, duration_s, seed, list_presets
     (per epoch, PRN and antenna), truth_trajectory.csv, scenario.toml (resolved) and summary.json.
     Interrupted with Ctrl-C, it keeps the whole seconds already made.
     """
-    from indoorgnss.sim.presets import list_presets as presets, preset
+    from indoorgnss.sim.presets import list_presets as presets
+    from indoorgnss.sim.presets import preset
     from indoorgnss.sim.scenario import load_scenario, scenario_to_toml, with_overrides
 
     if list_presets:
@@ -46,9 +51,13 @@ def simulate(scenario_file, preset_name, out_dir, duration_s, seed, list_presets
 
     from indoorgnss.sim.simulate import simulate as run
 
-    with Progress(TextColumn("[bold]simulating[/] {task.description}"), BarColumn(),
-                  TextColumn("{task.completed:.0f}/{task.total:.0f} s"), TimeRemainingColumn(),
-                  transient=True) as progress:
+    with Progress(
+        TextColumn("[bold]simulating[/] {task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
+        TimeRemainingColumn(),
+        transient=True,
+    ) as progress:
         task = progress.add_task(scenario.name, total=scenario.duration_s)
         try:
             result = run(scenario, out_dir, progress=lambda done, total: progress.update(task, completed=done))
@@ -56,7 +65,9 @@ def simulate(scenario_file, preset_name, out_dir, duration_s, seed, list_presets
             progress.stop()
             click.echo(f"interrupted: kept the finished seconds in {out_dir}", err=True)
             raise
-    click.echo(f"{scenario.name}: {result.duration_s:g} s of reference and rover samples, "
-               f"{len(result.prns)} satellites (PRN {', '.join(map(str, result.prns))}) in {result.out_dir}")
+    click.echo(
+        f"{scenario.name}: {result.duration_s:g} s of reference and rover samples, "
+        f"{len(result.prns)} satellites (PRN {', '.join(map(str, result.prns))}) in {result.out_dir}"
+    )
     for name, path in result.files.items():
         click.echo(f"  {name:20s} {path}")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from rich.console import Console
 from rich.table import Table
@@ -35,7 +35,11 @@ def acquisition_table(results: Sequence[AcquisitionResult], title: str, truth: d
         ]
         if truth is not None:
             sat = truth.get(r.prn)
-            row += ["", "", ""] if sat is None else [f"{sat.doppler_hz:.0f}", f"{sat.code_phase_chips:.2f}", f"{sat.cn0_dbhz:.1f}"]
+            row += (
+                ["", "", ""]
+                if sat is None
+                else [f"{sat.doppler_hz:.0f}", f"{sat.code_phase_chips:.2f}", f"{sat.cn0_dbhz:.1f}"]
+            )
         table.add_row(*row, style=None if r.detected else "dim")
     return table
 

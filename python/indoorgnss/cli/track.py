@@ -12,16 +12,43 @@ from indoorgnss.cli.options import if_input_options
 @click.command()
 @click.argument("path", type=click.Path(dir_okay=False))
 @if_input_options
-@click.option("--nav", "nav_path", type=click.Path(exists=True, dir_okay=False), default=None,
-              help="RINEX navigation file [default: the ephemerides decoded from the signals, which needs about 30 s].")
-@click.option("--duration", "duration_s", type=float, default=None, help="Seconds of the recording to process [default: all].")
+@click.option(
+    "--nav",
+    "nav_path",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="RINEX navigation file [default: the ephemerides decoded from the signals, which needs about 30 s].",
+)
+@click.option(
+    "--duration", "duration_s", type=float, default=None, help="Seconds of the recording to process [default: all]."
+)
 @click.option("--rate", "rate_hz", type=float, default=10.0, show_default=True, help="Observation and PVT rate, Hz.")
-@click.option("--weighting", type=click.Choice(["identical", "elevation", "cn0"]), default="identical", show_default=True,
-              help="Weighting model of the position solution (thesis Eq 5-2, 5-4, 5-6).")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (created if missing).")
+@click.option(
+    "--weighting",
+    type=click.Choice(["identical", "elevation", "cn0"]),
+    default="identical",
+    show_default=True,
+    help="Weighting model of the position solution (thesis Eq 5-2, 5-4, 5-6).",
+)
+@click.option(
+    "--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (created if missing)."
+)
 @click.option("--no-plots", is_flag=True, help="Skip the per-channel tracking plots.")
-def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav_path, duration_s, rate_hz, weighting,
-          out_dir, no_plots):
+def track(
+    path,
+    metadata,
+    stream_id,
+    fs_hz,
+    if_hz,
+    sample_format,
+    conjugate,
+    nav_path,
+    duration_s,
+    rate_hz,
+    weighting,
+    out_dir,
+    no_plots,
+):
     """Acquire, track, decode and solve: the standard GPS L1 C/A receiver on the IF recording PATH.
 
     Writes to --out: observations.csv and observations.rnx (RINEX 3.05: pseudorange, carrier phase,
@@ -36,22 +63,42 @@ def track(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate, nav
     from indoorgnss.positioning.wls import SolverConfig
     from indoorgnss.receiver.pipeline import run_receiver
 
-    source = open_if(path, fs_hz=fs_hz, if_hz=if_hz, sample_format=sample_format, conjugate=conjugate,
-                     metadata=metadata, stream=stream_id)
+    source = open_if(
+        path,
+        fs_hz=fs_hz,
+        if_hz=if_hz,
+        sample_format=sample_format,
+        conjugate=conjugate,
+        metadata=metadata,
+        stream=stream_id,
+    )
     navigation = read_rinex_nav(nav_path) if nav_path else None
     solver = SolverConfig(weighting=WeightingConfig(model=WeightingModel(weighting)), cn0_mask_dbhz=None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     total = source.duration_s if duration_s is None else min(duration_s, source.duration_s)
-    with Progress(TextColumn("[bold]tracking[/]"), BarColumn(), TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
-                  TimeRemainingColumn(), transient=True) as progress:
+    with Progress(
+        TextColumn("[bold]tracking[/]"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f}/{task.total:.1f} s"),
+        TimeRemainingColumn(),
+        transient=True,
+    ) as progress:
         task = progress.add_task("track", total=total)
-        run = run_receiver(source, navigation=navigation, duration_s=duration_s, solver=solver,
-                           observation_rate_hz=rate_hz, progress=lambda done, _: progress.update(task, completed=done))
+        run = run_receiver(
+            source,
+            navigation=navigation,
+            duration_s=duration_s,
+            solver=solver,
+            observation_rate_hz=rate_hz,
+            progress=lambda done, _: progress.update(task, completed=done),
+        )
     write_receiver_outputs(run, out, Path(path).name, plots=not no_plots)
     solved = int((run.pvt["status"] == "ok").sum()) if not run.pvt.empty else 0
-    click.echo(f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
-               f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}")
+    click.echo(
+        f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
+        f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}"
+    )
 
 
 def write_receiver_outputs(run, out: Path, name: str, plots: bool = True) -> None:

@@ -11,8 +11,14 @@ from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
 from indoorgnss.gnss.ephemeris import KlobucharCoefficients
 
 
-def klobuchar_delay_s(coefficients: KlobucharCoefficients, lat_rad: float, lon_rad: float,
-                      azimuth_rad: float, elevation_rad: float, gps_tow_s: float) -> float:
+def klobuchar_delay_s(
+    coefficients: KlobucharCoefficients,
+    lat_rad: float,
+    lon_rad: float,
+    azimuth_rad: float,
+    elevation_rad: float,
+    gps_tow_s: float,
+) -> float:
     """L1 ionospheric group delay T_iono (s) of IS-GPS-200 20.3.3.5.2.5 (Figure 20-4) for a user at
     (lat, lon), a satellite at (azimuth, elevation), at GPS time of week."""
     elevation_sc = elevation_rad / math.pi
@@ -25,16 +31,22 @@ def klobuchar_delay_s(coefficients: KlobucharCoefficients, lat_rad: float, lon_r
     if local_time < 0:
         local_time += 86400.0
     slant = 1.0 + 16.0 * (0.53 - elevation_sc) ** 3
-    amplitude = max(sum(a * lat_m ** n for n, a in enumerate(coefficients.alpha)), 0.0)
-    period = max(sum(b * lat_m ** n for n, b in enumerate(coefficients.beta)), 72000.0)
+    amplitude = max(sum(a * lat_m**n for n, a in enumerate(coefficients.alpha)), 0.0)
+    period = max(sum(b * lat_m**n for n, b in enumerate(coefficients.beta)), 72000.0)
     x = 2.0 * math.pi * (local_time - 50400.0) / period
     if abs(x) < 1.57:
-        return slant * (5e-9 + amplitude * (1.0 - x ** 2 / 2.0 + x ** 4 / 24.0))
+        return slant * (5e-9 + amplitude * (1.0 - x**2 / 2.0 + x**4 / 24.0))
     return slant * 5e-9
 
 
-def klobuchar_delay_m(coefficients: KlobucharCoefficients, lat_rad: float, lon_rad: float,
-                      azimuth_rad: float, elevation_rad: float, gps_tow_s: float) -> float:
+def klobuchar_delay_m(
+    coefficients: KlobucharCoefficients,
+    lat_rad: float,
+    lon_rad: float,
+    azimuth_rad: float,
+    elevation_rad: float,
+    gps_tow_s: float,
+) -> float:
     """The Klobuchar L1 delay (``klobuchar_delay_s``) times c, in metres."""
     return SPEED_OF_LIGHT_MPS * klobuchar_delay_s(coefficients, lat_rad, lon_rad, azimuth_rad, elevation_rad, gps_tow_s)
 

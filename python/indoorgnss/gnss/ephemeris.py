@@ -95,7 +95,9 @@ def covers(eph: GpsEphemeris, gps_week: int, tow_s: float) -> bool:
     return abs(seconds_from_toe(eph, gps_week, tow_s)) <= fit_h * 1800.0
 
 
-def select(candidates: list[GpsEphemeris], gps_week: int, tow_s: float, require_healthy: bool = True) -> GpsEphemeris | None:
+def select(
+    candidates: list[GpsEphemeris], gps_week: int, tow_s: float, require_healthy: bool = True
+) -> GpsEphemeris | None:
     """The record of ``candidates`` (one satellite) that serves the time: healthy (unless not required),
     fit interval covering the time, toe nearest; None when no record qualifies."""
     usable = [e for e in candidates if (e.healthy or not require_healthy) and covers(e, gps_week, tow_s)]

@@ -57,11 +57,13 @@ def ecef_to_enu_matrix(lat_rad: float, lon_rad: float) -> np.ndarray:
     """Rotation R_e^l (3x3) taking ECEF vector components to East, North, Up at (lat, lon)."""
     sl, cl = np.sin(lat_rad), np.cos(lat_rad)
     so, co = np.sin(lon_rad), np.cos(lon_rad)
-    return np.array([
-        [-so, co, 0.0],
-        [-sl * co, -sl * so, cl],
-        [cl * co, cl * so, sl],
-    ])
+    return np.array(
+        [
+            [-so, co, 0.0],
+            [-sl * co, -sl * so, cl],
+            [cl * co, cl * so, sl],
+        ]
+    )
 
 
 def azimuth_elevation(receiver_ecef_m, satellite_ecef_m) -> tuple[np.ndarray, np.ndarray]:
@@ -86,8 +88,10 @@ def position_rate_matrix(lat_rad: float, height_m: float, spherical_radius_m: fl
     """
     r_m = meridian_radius(lat_rad) if spherical_radius_m is None else spherical_radius_m
     r_n = prime_vertical_radius(lat_rad) if spherical_radius_m is None else spherical_radius_m
-    return np.array([
-        [0.0, 1.0 / (r_m + height_m), 0.0],
-        [1.0 / ((r_n + height_m) * np.cos(lat_rad)), 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [0.0, 1.0 / (r_m + height_m), 0.0],
+            [1.0 / ((r_n + height_m) * np.cos(lat_rad)), 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ]
+    )

@@ -74,11 +74,11 @@ def decode_subframe1(words: list[int]) -> dict:
         "ura_index": _bits(words, 3, 13, 4),
         "health": _bits(words, 3, 17, 6),
         "iodc": _joined(words, [(3, 23, 2), (8, 1, 8)])[0],
-        "tgd_s": _field(words, [(7, 17, 8)], 2.0 ** -31, True),
+        "tgd_s": _field(words, [(7, 17, 8)], 2.0**-31, True),
         "toc_s": _field(words, [(8, 9, 16)], 16.0, False),
-        "af2_sps2": _field(words, [(9, 1, 8)], 2.0 ** -55, True),
-        "af1_sps": _field(words, [(9, 9, 16)], 2.0 ** -43, True),
-        "af0_s": _field(words, [(10, 1, 22)], 2.0 ** -31, True),
+        "af2_sps2": _field(words, [(9, 1, 8)], 2.0**-55, True),
+        "af1_sps": _field(words, [(9, 9, 16)], 2.0**-43, True),
+        "af0_s": _field(words, [(10, 1, 22)], 2.0**-31, True),
     }
 
 
@@ -86,13 +86,13 @@ def decode_subframe2(words: list[int]) -> dict:
     """Subframe 2 parameters (IS-GPS-200 20.3.3.4, Table 20-III) in SI units."""
     return {
         "iode": _bits(words, 3, 1, 8),
-        "crs_m": _field(words, [(3, 9, 16)], 2.0 ** -5, True),
-        "delta_n_radps": _field(words, [(4, 1, 16)], 2.0 ** -43 * GPS_PI, True),
-        "m0_rad": _field(words, [(4, 17, 8), (5, 1, 24)], 2.0 ** -31 * GPS_PI, True),
-        "cuc_rad": _field(words, [(6, 1, 16)], 2.0 ** -29, True),
-        "e": _field(words, [(6, 17, 8), (7, 1, 24)], 2.0 ** -33, False),
-        "cus_rad": _field(words, [(8, 1, 16)], 2.0 ** -29, True),
-        "sqrt_a_sqrtm": _field(words, [(8, 17, 8), (9, 1, 24)], 2.0 ** -19, False),
+        "crs_m": _field(words, [(3, 9, 16)], 2.0**-5, True),
+        "delta_n_radps": _field(words, [(4, 1, 16)], 2.0**-43 * GPS_PI, True),
+        "m0_rad": _field(words, [(4, 17, 8), (5, 1, 24)], 2.0**-31 * GPS_PI, True),
+        "cuc_rad": _field(words, [(6, 1, 16)], 2.0**-29, True),
+        "e": _field(words, [(6, 17, 8), (7, 1, 24)], 2.0**-33, False),
+        "cus_rad": _field(words, [(8, 1, 16)], 2.0**-29, True),
+        "sqrt_a_sqrtm": _field(words, [(8, 17, 8), (9, 1, 24)], 2.0**-19, False),
         "toe_s": _field(words, [(10, 1, 16)], 16.0, False),
         "fit_flag": _bits(words, 10, 17, 1),
     }
@@ -101,15 +101,15 @@ def decode_subframe2(words: list[int]) -> dict:
 def decode_subframe3(words: list[int]) -> dict:
     """Subframe 3 parameters (IS-GPS-200 20.3.3.4, Table 20-III) in SI units."""
     return {
-        "cic_rad": _field(words, [(3, 1, 16)], 2.0 ** -29, True),
-        "omega0_rad": _field(words, [(3, 17, 8), (4, 1, 24)], 2.0 ** -31 * GPS_PI, True),
-        "cis_rad": _field(words, [(5, 1, 16)], 2.0 ** -29, True),
-        "i0_rad": _field(words, [(5, 17, 8), (6, 1, 24)], 2.0 ** -31 * GPS_PI, True),
-        "crc_m": _field(words, [(7, 1, 16)], 2.0 ** -5, True),
-        "omega_rad": _field(words, [(7, 17, 8), (8, 1, 24)], 2.0 ** -31 * GPS_PI, True),
-        "omega_dot_radps": _field(words, [(9, 1, 24)], 2.0 ** -43 * GPS_PI, True),
+        "cic_rad": _field(words, [(3, 1, 16)], 2.0**-29, True),
+        "omega0_rad": _field(words, [(3, 17, 8), (4, 1, 24)], 2.0**-31 * GPS_PI, True),
+        "cis_rad": _field(words, [(5, 1, 16)], 2.0**-29, True),
+        "i0_rad": _field(words, [(5, 17, 8), (6, 1, 24)], 2.0**-31 * GPS_PI, True),
+        "crc_m": _field(words, [(7, 1, 16)], 2.0**-5, True),
+        "omega_rad": _field(words, [(7, 17, 8), (8, 1, 24)], 2.0**-31 * GPS_PI, True),
+        "omega_dot_radps": _field(words, [(9, 1, 24)], 2.0**-43 * GPS_PI, True),
         "iode": _bits(words, 10, 1, 8),
-        "idot_radps": _field(words, [(10, 9, 14)], 2.0 ** -43 * GPS_PI, True),
+        "idot_radps": _field(words, [(10, 9, 14)], 2.0**-43 * GPS_PI, True),
     }
 
 
@@ -119,14 +119,24 @@ def decode_ionosphere(words: list[int]) -> KlobucharCoefficients | None:
     Kept in the broadcast units (s/semicircle^n), as IS-GPS-200 20.3.3.5.2.5 uses them."""
     if subframe_id(words) != 4 or _bits(words, 3, 3, 6) != 56:
         return None
-    alpha = (_field(words, [(3, 9, 8)], 2.0 ** -30, True), _field(words, [(3, 17, 8)], 2.0 ** -27, True),
-             _field(words, [(4, 1, 8)], 2.0 ** -24, True), _field(words, [(4, 9, 8)], 2.0 ** -24, True))
-    beta = (_field(words, [(4, 17, 8)], 2.0 ** 11, True), _field(words, [(5, 1, 8)], 2.0 ** 14, True),
-            _field(words, [(5, 9, 8)], 2.0 ** 16, True), _field(words, [(5, 17, 8)], 2.0 ** 16, True))
+    alpha = (
+        _field(words, [(3, 9, 8)], 2.0**-30, True),
+        _field(words, [(3, 17, 8)], 2.0**-27, True),
+        _field(words, [(4, 1, 8)], 2.0**-24, True),
+        _field(words, [(4, 9, 8)], 2.0**-24, True),
+    )
+    beta = (
+        _field(words, [(4, 17, 8)], 2.0**11, True),
+        _field(words, [(5, 1, 8)], 2.0**14, True),
+        _field(words, [(5, 9, 8)], 2.0**16, True),
+        _field(words, [(5, 17, 8)], 2.0**16, True),
+    )
     return KlobucharCoefficients(alpha, beta)
 
 
-def check_subframe_parity(words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False) -> list[bool]:
+def check_subframe_parity(
+    words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False
+) -> list[bool]:
     """The parity check (IS-GPS-200 Table 20-XIV, Figure 20-5) of each 30-bit word of a subframe (bit 29
     of the int = IS-GPS-200 bit 1), D29*/D30* of word 1 given (0 at a subframe start, as word 10 of the
     previous subframe ends in 00), those of later words taken from the word before.
@@ -143,8 +153,9 @@ def check_subframe_parity(words: list[int], d29_star: int = 0, d30_star: int = 0
     return result
 
 
-def subframe_data_words(words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False,
-                        check: bool = True) -> list[int]:
+def subframe_data_words(
+    words: list[int], d29_star: int = 0, d30_star: int = 0, corrected: bool = False, check: bool = True
+) -> list[int]:
     """The ten 24-bit data words (the decoders' input) of ten 30-bit words (see
     ``check_subframe_parity``); with ``check`` a ``LnavParityError`` names the words that fail parity."""
     if len(words) != 10:
@@ -177,8 +188,15 @@ class LnavAssembler:
     ionosphere: KlobucharCoefficients | None = None
     parity_failures: int = 0  # subframes refused by add_words30
 
-    def add_words30(self, prn: int, words: list[int], receiver_week: int, d29_star: int = 0,
-                    d30_star: int = 0, corrected: bool = False) -> GpsEphemeris | None:
+    def add_words30(
+        self,
+        prn: int,
+        words: list[int],
+        receiver_week: int,
+        d29_star: int = 0,
+        d30_star: int = 0,
+        corrected: bool = False,
+    ) -> GpsEphemeris | None:
         """Like ``add`` for ten 30-bit words with parity (see ``check_subframe_parity``); a subframe with
         any word failing parity is refused (counted in ``parity_failures``, None returned)."""
         try:
@@ -209,15 +227,34 @@ class LnavAssembler:
         del self.pending[prn]
         tx_week = resolve_week_rollover(sf1["week_mod_1024"], receiver_week)
         return GpsEphemeris(
-            prn=prn, week=_full_week(tx_week, tow1, sf2["toe_s"]), toe_s=sf2["toe_s"],
-            toc_week=_full_week(tx_week, tow1, sf1["toc_s"]), toc_s=sf1["toc_s"],
-            af0_s=sf1["af0_s"], af1_sps=sf1["af1_sps"], af2_sps2=sf1["af2_sps2"], iode=sf2["iode"],
-            iodc=sf1["iodc"], crs_m=sf2["crs_m"], crc_m=sf3["crc_m"], cus_rad=sf2["cus_rad"],
-            cuc_rad=sf2["cuc_rad"], cis_rad=sf3["cis_rad"], cic_rad=sf3["cic_rad"],
-            delta_n_radps=sf2["delta_n_radps"], m0_rad=sf2["m0_rad"], e=sf2["e"],
-            sqrt_a_sqrtm=sf2["sqrt_a_sqrtm"], omega0_rad=sf3["omega0_rad"], i0_rad=sf3["i0_rad"],
-            omega_rad=sf3["omega_rad"], omega_dot_radps=sf3["omega_dot_radps"],
-            idot_radps=sf3["idot_radps"], tgd_s=sf1["tgd_s"], health=sf1["health"],
-            ura_m=ura_metres(sf1["ura_index"]), fit_interval_h=4.0 if sf2["fit_flag"] == 0 else 6.0,
+            prn=prn,
+            week=_full_week(tx_week, tow1, sf2["toe_s"]),
+            toe_s=sf2["toe_s"],
+            toc_week=_full_week(tx_week, tow1, sf1["toc_s"]),
+            toc_s=sf1["toc_s"],
+            af0_s=sf1["af0_s"],
+            af1_sps=sf1["af1_sps"],
+            af2_sps2=sf1["af2_sps2"],
+            iode=sf2["iode"],
+            iodc=sf1["iodc"],
+            crs_m=sf2["crs_m"],
+            crc_m=sf3["crc_m"],
+            cus_rad=sf2["cus_rad"],
+            cuc_rad=sf2["cuc_rad"],
+            cis_rad=sf3["cis_rad"],
+            cic_rad=sf3["cic_rad"],
+            delta_n_radps=sf2["delta_n_radps"],
+            m0_rad=sf2["m0_rad"],
+            e=sf2["e"],
+            sqrt_a_sqrtm=sf2["sqrt_a_sqrtm"],
+            omega0_rad=sf3["omega0_rad"],
+            i0_rad=sf3["i0_rad"],
+            omega_rad=sf3["omega_rad"],
+            omega_dot_radps=sf3["omega_dot_radps"],
+            idot_radps=sf3["idot_radps"],
+            tgd_s=sf1["tgd_s"],
+            health=sf1["health"],
+            ura_m=ura_metres(sf1["ura_index"]),
+            fit_interval_h=4.0 if sf2["fit_flag"] == 0 else 6.0,
             transmit_tow_s=tow1,
         )

@@ -63,14 +63,36 @@ ALTERNATING = 0xAAAAAA
 # Table 20-V: SV (page) ID of each page of subframe 4; None where the page carries the almanac of an
 # SV (sent here as the dummy SV 0).
 SUBFRAME4_PAGE_SV_ID: dict[int, int | None] = {
-    1: 57, 2: None, 3: None, 4: None, 5: None, 6: 57, 7: None, 8: None, 9: None, 10: None, 11: 57, 12: 62,
-    13: 52, 14: 53, 15: 54, 16: 57, 17: 55, 18: 56, 19: 58, 20: 59, 21: 57, 22: 60, 23: 61, 24: 62, 25: 63,
+    1: 57,
+    2: None,
+    3: None,
+    4: None,
+    5: None,
+    6: 57,
+    7: None,
+    8: None,
+    9: None,
+    10: None,
+    11: 57,
+    12: 62,
+    13: 52,
+    14: 53,
+    15: 54,
+    16: 57,
+    17: 55,
+    18: 56,
+    19: 58,
+    20: 59,
+    21: 57,
+    22: 60,
+    23: 61,
+    24: 62,
+    25: 63,
 }
 SUBFRAME5_PAGE_SV_ID: dict[int, int | None] = {**{page: None for page in range(1, 25)}, 25: 51}
 
 # Upper URA bound (m) of URA index N = 0..14 (IS-GPS-200 20.3.3.3.1.3); above the last, N = 15.
-_URA_BOUNDS_M = (2.40, 3.40, 4.85, 6.85, 9.65, 13.65, 24.0, 48.0, 96.0, 192.0, 384.0, 768.0, 1536.0,
-                 3072.0, 6144.0)
+_URA_BOUNDS_M = (2.40, 3.40, 4.85, 6.85, 9.65, 13.65, 24.0, 48.0, 96.0, 192.0, 384.0, 768.0, 1536.0, 3072.0, 6144.0)
 
 
 def ura_index(ura_m: float) -> int:
@@ -94,7 +116,8 @@ def _integer(name: str, value: float, scale: float, length: int, signed: bool, w
     if not low <= count <= high:
         raise ConfigurationError(
             f"LNAV encoding: {name} = {value} is outside the broadcast range "
-            f"[{low * scale}, {high * scale}] ({length} bits of {scale})")
+            f"[{low * scale}, {high * scale}] ({length} bits of {scale})"
+        )
     return count & ((1 << length) - 1)
 
 
@@ -155,41 +178,41 @@ def _subframe1(w: _Words, eph: GpsEphemeris, week: int) -> None:
         raise ConfigurationError(f"LNAV encoding: IODC {eph.iodc} is not a 10-bit value")
     w.put_split([(3, 23, 2), (8, 1, 8)], eph.iodc)
     w.put(4, 1, 1, 0)  # L2 P data flag: NAV data on L2 P
-    w.put(7, 17, 8, _integer("TGD", eph.tgd_s, 2.0 ** -31, 8, True))
+    w.put(7, 17, 8, _integer("TGD", eph.tgd_s, 2.0**-31, 8, True))
     w.put(8, 9, 16, _integer("toc", eph.toc_s, 16.0, 16, False))
-    w.put(9, 1, 8, _integer("af2", eph.af2_sps2, 2.0 ** -55, 8, True))
-    w.put(9, 9, 16, _integer("af1", eph.af1_sps, 2.0 ** -43, 16, True))
-    w.put(10, 1, 22, _integer("af0", eph.af0_s, 2.0 ** -31, 22, True))
+    w.put(9, 1, 8, _integer("af2", eph.af2_sps2, 2.0**-55, 8, True))
+    w.put(9, 9, 16, _integer("af1", eph.af1_sps, 2.0**-43, 16, True))
+    w.put(10, 1, 22, _integer("af0", eph.af0_s, 2.0**-31, 22, True))
 
 
 def _subframe2(w: _Words, eph: GpsEphemeris) -> None:
     if not 0 <= eph.iode < 256:
         raise ConfigurationError(f"LNAV encoding: IODE {eph.iode} is not an 8-bit value")
     w.put(3, 1, 8, eph.iode)
-    w.put(3, 9, 16, _integer("Crs", eph.crs_m, 2.0 ** -5, 16, True))
-    w.put(4, 1, 16, _integer("delta n", _semicircles(eph.delta_n_radps), 2.0 ** -43, 16, True))
-    w.put_split([(4, 17, 8), (5, 1, 24)], _integer("M0", _semicircles(eph.m0_rad), 2.0 ** -31, 32, True, wrap=True))
-    w.put(6, 1, 16, _integer("Cuc", eph.cuc_rad, 2.0 ** -29, 16, True))
-    w.put_split([(6, 17, 8), (7, 1, 24)], _integer("e", eph.e, 2.0 ** -33, 32, False))
-    w.put(8, 1, 16, _integer("Cus", eph.cus_rad, 2.0 ** -29, 16, True))
-    w.put_split([(8, 17, 8), (9, 1, 24)], _integer("sqrt A", eph.sqrt_a_sqrtm, 2.0 ** -19, 32, False))
+    w.put(3, 9, 16, _integer("Crs", eph.crs_m, 2.0**-5, 16, True))
+    w.put(4, 1, 16, _integer("delta n", _semicircles(eph.delta_n_radps), 2.0**-43, 16, True))
+    w.put_split([(4, 17, 8), (5, 1, 24)], _integer("M0", _semicircles(eph.m0_rad), 2.0**-31, 32, True, wrap=True))
+    w.put(6, 1, 16, _integer("Cuc", eph.cuc_rad, 2.0**-29, 16, True))
+    w.put_split([(6, 17, 8), (7, 1, 24)], _integer("e", eph.e, 2.0**-33, 32, False))
+    w.put(8, 1, 16, _integer("Cus", eph.cus_rad, 2.0**-29, 16, True))
+    w.put_split([(8, 17, 8), (9, 1, 24)], _integer("sqrt A", eph.sqrt_a_sqrtm, 2.0**-19, 32, False))
     w.put(10, 1, 16, _integer("toe", eph.toe_s, 16.0, 16, False))
     w.put(10, 17, 1, 1 if eph.fit_interval_h > 4.0 else 0)
     w.put(10, 18, 5, AODO_NO_NMCT)
 
 
 def _subframe3(w: _Words, eph: GpsEphemeris) -> None:
-    w.put(3, 1, 16, _integer("Cic", eph.cic_rad, 2.0 ** -29, 16, True))
-    w.put_split([(3, 17, 8), (4, 1, 24)],
-                _integer("Omega0", _semicircles(eph.omega0_rad), 2.0 ** -31, 32, True, wrap=True))
-    w.put(5, 1, 16, _integer("Cis", eph.cis_rad, 2.0 ** -29, 16, True))
-    w.put_split([(5, 17, 8), (6, 1, 24)], _integer("i0", _semicircles(eph.i0_rad), 2.0 ** -31, 32, True))
-    w.put(7, 1, 16, _integer("Crc", eph.crc_m, 2.0 ** -5, 16, True))
-    w.put_split([(7, 17, 8), (8, 1, 24)],
-                _integer("omega", _semicircles(eph.omega_rad), 2.0 ** -31, 32, True, wrap=True))
-    w.put(9, 1, 24, _integer("Omega dot", _semicircles(eph.omega_dot_radps), 2.0 ** -43, 24, True))
+    w.put(3, 1, 16, _integer("Cic", eph.cic_rad, 2.0**-29, 16, True))
+    w.put_split(
+        [(3, 17, 8), (4, 1, 24)], _integer("Omega0", _semicircles(eph.omega0_rad), 2.0**-31, 32, True, wrap=True)
+    )
+    w.put(5, 1, 16, _integer("Cis", eph.cis_rad, 2.0**-29, 16, True))
+    w.put_split([(5, 17, 8), (6, 1, 24)], _integer("i0", _semicircles(eph.i0_rad), 2.0**-31, 32, True))
+    w.put(7, 1, 16, _integer("Crc", eph.crc_m, 2.0**-5, 16, True))
+    w.put_split([(7, 17, 8), (8, 1, 24)], _integer("omega", _semicircles(eph.omega_rad), 2.0**-31, 32, True, wrap=True))
+    w.put(9, 1, 24, _integer("Omega dot", _semicircles(eph.omega_dot_radps), 2.0**-43, 24, True))
     w.put(10, 1, 8, eph.iode)
-    w.put(10, 9, 14, _integer("IDOT", _semicircles(eph.idot_radps), 2.0 ** -43, 14, True))
+    w.put(10, 9, 14, _integer("IDOT", _semicircles(eph.idot_radps), 2.0**-43, 14, True))
 
 
 def _latest_leap_second(gps_week: int, tow_s: float) -> tuple[int, int, int]:
@@ -211,20 +234,20 @@ def _subframe4_page18(w: _Words, iono: KlobucharCoefficients | None, gps_week: i
     w.put(3, 1, 2, DATA_ID)
     w.put(3, 3, 6, SUBFRAME4_PAGE_SV_ID[18])
     places = [(3, 9), (3, 17), (4, 1), (4, 9), (4, 17), (5, 1), (5, 9), (5, 17)]
-    scales = [2.0 ** -30, 2.0 ** -27, 2.0 ** -24, 2.0 ** -24, 2.0 ** 11, 2.0 ** 14, 2.0 ** 16, 2.0 ** 16]
+    scales = [2.0**-30, 2.0**-27, 2.0**-24, 2.0**-24, 2.0**11, 2.0**14, 2.0**16, 2.0**16]
     names = ["alpha0", "alpha1", "alpha2", "alpha3", "beta0", "beta1", "beta2", "beta3"]
     for (word, first), scale, name, value in zip(places, scales, names, (*alpha, *beta)):
         w.put(word, first, 8, _integer(f"Klobuchar {name}", value, scale, 8, True))
     delta_t_ls, wn_lsf, dn = _latest_leap_second(gps_week, tow_s)
-    w.put(6, 1, 24, 0)                                 # A1 (s/s)
-    w.put_split([(7, 1, 24), (8, 1, 8)], 0)            # A0 (s)
-    w.put(8, 9, 8, int(tow_s // 4096) & 0xFF)          # tot, units of 4096 s
-    w.put(8, 17, 8, gps_week % 256)                    # WNt
-    w.put(9, 1, 8, delta_t_ls & 0xFF)                  # delta t_LS
-    w.put(9, 9, 8, wn_lsf % 256)                       # WN_LSF
-    w.put(9, 17, 8, dn)                                # DN
-    w.put(10, 1, 8, delta_t_ls & 0xFF)                 # delta t_LSF: no leap second announced
-    w.put(10, 9, 14, 0)                                # reserved for system use
+    w.put(6, 1, 24, 0)  # A1 (s/s)
+    w.put_split([(7, 1, 24), (8, 1, 8)], 0)  # A0 (s)
+    w.put(8, 9, 8, int(tow_s // 4096) & 0xFF)  # tot, units of 4096 s
+    w.put(8, 17, 8, gps_week % 256)  # WNt
+    w.put(9, 1, 8, delta_t_ls & 0xFF)  # delta t_LS
+    w.put(9, 9, 8, wn_lsf % 256)  # WN_LSF
+    w.put(9, 17, 8, dn)  # DN
+    w.put(10, 1, 8, delta_t_ls & 0xFF)  # delta t_LSF: no leap second announced
+    w.put(10, 9, 14, 0)  # reserved for system use
 
 
 def _dummy_page(w: _Words, sv_id: int) -> None:
@@ -239,9 +262,14 @@ def page_number(tow_s: float) -> int:
     return int((tow_s % SECONDS_PER_WEEK) // (5 * SUBFRAME_S)) % 25 + 1
 
 
-def build_data_words(subframe_id: int, tow_of_next_subframe_s: float, eph: GpsEphemeris,
-                        iono: KlobucharCoefficients | None = None, page: int | None = None,
-                        week: int | None = None) -> list[int]:
+def build_data_words(
+    subframe_id: int,
+    tow_of_next_subframe_s: float,
+    eph: GpsEphemeris,
+    iono: KlobucharCoefficients | None = None,
+    page: int | None = None,
+    week: int | None = None,
+) -> list[int]:
     """The ten 24-bit data words of a subframe before parity (t bits of words 2 and 10 still zero).
 
     ``tow_of_next_subframe_s`` is the time of week of the start of the next subframe (the HOW value, a
@@ -276,9 +304,17 @@ def build_data_words(subframe_id: int, tow_of_next_subframe_s: float, eph: GpsEp
     return [value & DATA_MASK for value in w.data]
 
 
-def encode_subframe(subframe_id: int, tow_of_next_subframe_s: float, eph: GpsEphemeris,
-                    iono: KlobucharCoefficients | None = None, page: int | None = None, *,
-                    week: int | None = None, d29_star: int = 0, d30_star: int = 0) -> list[int]:
+def encode_subframe(
+    subframe_id: int,
+    tow_of_next_subframe_s: float,
+    eph: GpsEphemeris,
+    iono: KlobucharCoefficients | None = None,
+    page: int | None = None,
+    *,
+    week: int | None = None,
+    d29_star: int = 0,
+    d30_star: int = 0,
+) -> list[int]:
     """Ten 30-bit words of a subframe as transmitted (parity applied, data complemented where the
     previous word ended in D30 = 1, t bits of the HOW and word 10 solved so both end in D29 = D30 = 0).
 
@@ -294,8 +330,9 @@ def words_to_bits(words30: list[int]) -> np.ndarray:
     return ((np.asarray(words30, dtype=np.int64)[:, None] >> shifts) & 1).astype(np.uint8).ravel()
 
 
-def navigation_bits(eph: GpsEphemeris, iono: KlobucharCoefficients | None, start_gps_week: int,
-                    start_tow_s: float, duration_s: float) -> tuple[np.ndarray, int]:
+def navigation_bits(
+    eph: GpsEphemeris, iono: KlobucharCoefficients | None, start_gps_week: int, start_tow_s: float, duration_s: float
+) -> tuple[np.ndarray, int]:
     """The LNAV data bits that a satellite sends over [start, start + duration], rounded out to whole
     subframes, as BPSK symbols: +1 for logic 0 and -1 for logic 1 (int8; the mapping of the C/A code
     chips in crates/core/src/codes.rs), so a sample's signal is code chip x data symbol.

@@ -38,12 +38,12 @@ WORD_MASK = 0x3FFFFFFF
 # Source data bits (1-based, d1 = MSB) of each parity equation of Table 20-XIV, and which of D29*/D30*
 # enters it.
 _EQUATIONS: tuple[tuple[str, tuple[int, ...]], ...] = (
-    ("D29", (1, 2, 3, 5, 6, 10, 11, 12, 13, 14, 17, 18, 20, 23)),        # D25
-    ("D30", (2, 3, 4, 6, 7, 11, 12, 13, 14, 15, 18, 19, 21, 24)),        # D26
-    ("D29", (1, 3, 4, 5, 7, 8, 12, 13, 14, 15, 16, 19, 20, 22)),         # D27
-    ("D30", (2, 4, 5, 6, 8, 9, 13, 14, 15, 16, 17, 20, 21, 23)),         # D28
-    ("D30", (1, 3, 5, 6, 7, 9, 10, 14, 15, 16, 17, 18, 21, 22, 24)),     # D29
-    ("D29", (3, 5, 6, 8, 9, 10, 11, 13, 15, 19, 22, 23, 24)),            # D30
+    ("D29", (1, 2, 3, 5, 6, 10, 11, 12, 13, 14, 17, 18, 20, 23)),  # D25
+    ("D30", (2, 3, 4, 6, 7, 11, 12, 13, 14, 15, 18, 19, 21, 24)),  # D26
+    ("D29", (1, 3, 4, 5, 7, 8, 12, 13, 14, 15, 16, 19, 20, 22)),  # D27
+    ("D30", (2, 4, 5, 6, 8, 9, 13, 14, 15, 16, 17, 20, 21, 23)),  # D28
+    ("D30", (1, 3, 5, 6, 7, 9, 10, 14, 15, 16, 17, 18, 21, 22, 24)),  # D29
+    ("D29", (3, 5, 6, 8, 9, 10, 11, 13, 15, 19, 22, 23, 24)),  # D30
 )
 
 
@@ -88,7 +88,9 @@ def decode_word(word30: int, d29_star: int, d30_star: int, check: bool = False) 
     if d30_star & 1:
         data24 ^= DATA_MASK
     if check and parity_bits(data24, d29_star, d30_star) != word30 & 0x3F:
-        raise LnavParityError(f"LNAV word {word30:#010x}: parity check failed (D29*={d29_star & 1}, D30*={d30_star & 1})")
+        raise LnavParityError(
+            f"LNAV word {word30:#010x}: parity check failed (D29*={d29_star & 1}, D30*={d30_star & 1})"
+        )
     return data24
 
 
@@ -111,8 +113,9 @@ def solve_t_bits(data24: int, d29_star: int, d30_star: int) -> int:
     return data24 | (d23 << 1)
 
 
-def encode_words(data_words: Sequence[int], d29_star: int = 0, d30_star: int = 0,
-                 t_bit_words: Sequence[int] = (2, 10)) -> list[int]:
+def encode_words(
+    data_words: Sequence[int], d29_star: int = 0, d30_star: int = 0, t_bit_words: Sequence[int] = (2, 10)
+) -> list[int]:
     """A sequence of data words (24 bits each) as transmitted 30-bit words, each word's parity chained
     to the previous one's last two bits, starting from ``d29_star``/``d30_star``. The words at the
     1-based positions ``t_bit_words`` (the HOW and word 10 of a subframe) get their t bits solved first,

@@ -57,14 +57,14 @@ def solve_kepler(mean_anomaly_rad: float, e: float, tolerance_rad: float = 1e-14
 def satellite_state(eph: GpsEphemeris, gps_week: int, tow_s: float) -> SatelliteState:
     """Position, velocity and clock of the satellite at GPS system time (week, seconds of week) of
     transmission, in the ECEF frame of that instant (IS-GPS-200 Table 20-IV and 20.3.3.3.3.1)."""
-    a = eph.sqrt_a_sqrtm ** 2
+    a = eph.sqrt_a_sqrtm**2
     tk = wrap_week_crossover((gps_week - eph.week) * SECONDS_PER_WEEK + tow_s - eph.toe_s)
-    n = math.sqrt(GM_EARTH_M3PS2 / a ** 3) + eph.delta_n_radps
+    n = math.sqrt(GM_EARTH_M3PS2 / a**3) + eph.delta_n_radps
     ecc_anomaly = solve_kepler(eph.m0_rad + n * tk, eph.e)
     sin_e, cos_e = math.sin(ecc_anomaly), math.cos(ecc_anomaly)
     one_minus = 1.0 - eph.e * cos_e
     ecc_anomaly_rate = n / one_minus
-    root = math.sqrt(1.0 - eph.e ** 2)
+    root = math.sqrt(1.0 - eph.e**2)
     true_anomaly = math.atan2(root * sin_e, cos_e - eph.e)
     true_anomaly_rate = ecc_anomaly_rate * root / one_minus
 
@@ -95,12 +95,14 @@ def satellite_state(eph: GpsEphemeris, gps_week: int, tow_s: float) -> Satellite
     tc = wrap_week_crossover((gps_week - eph.toc_week) * SECONDS_PER_WEEK + tow_s - eph.toc_s)
     relativistic = RELATIVISTIC_F_SPM * eph.e * eph.sqrt_a_sqrtm * sin_e
     relativistic_rate = RELATIVISTIC_F_SPM * eph.e * eph.sqrt_a_sqrtm * cos_e * ecc_anomaly_rate
-    bias = eph.af0_s + eph.af1_sps * tc + eph.af2_sps2 * tc ** 2 + relativistic - eph.tgd_s
+    bias = eph.af0_s + eph.af1_sps * tc + eph.af2_sps2 * tc**2 + relativistic - eph.tgd_s
     drift = eph.af1_sps + 2.0 * eph.af2_sps2 * tc + relativistic_rate
     return SatelliteState(np.array([x, y, z]), np.array([vx, vy, vz]), bias, drift, relativistic)
 
 
-def transmit_state(eph: GpsEphemeris, gps_week: int, receive_tow_s: float, pseudorange_m: float, iterations: int = 3) -> tuple[SatelliteState, float]:
+def transmit_state(
+    eph: GpsEphemeris, gps_week: int, receive_tow_s: float, pseudorange_m: float, iterations: int = 3
+) -> tuple[SatelliteState, float]:
     """Satellite state at the GPS time of transmission of a pseudorange received at receiver-clock time
     (week, seconds of week), and that transmit time (s of week, may lie in the previous week's range).
 
@@ -121,11 +123,18 @@ def rotate_to_reception_frame(state: SatelliteState, flight_time_s: float) -> Sa
     theta = EARTH_ROTATION_RATE_RADPS * flight_time_s
     c, s = math.cos(theta), math.sin(theta)
     rotation = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    return SatelliteState(rotation @ state.position_m, rotation @ state.velocity_mps,
-                          state.clock_bias_s, state.clock_drift_sps, state.relativistic_s)
+    return SatelliteState(
+        rotation @ state.position_m,
+        rotation @ state.velocity_mps,
+        state.clock_bias_s,
+        state.clock_drift_sps,
+        state.relativistic_s,
+    )
 
 
-def transmit_time_iteration(eph: GpsEphemeris, gps_week: int, receive_tow_s: float, receiver_ecef_m, tolerance_s: float = 1e-12) -> tuple[SatelliteState, float]:
+def transmit_time_iteration(
+    eph: GpsEphemeris, gps_week: int, receive_tow_s: float, receiver_ecef_m, tolerance_s: float = 1e-12
+) -> tuple[SatelliteState, float]:
     """Satellite state, in the reception-instant ECEF frame, at the transmission of a signal that reaches
     a known receiver position at GPS time (week, seconds of week); returns it and the flight time (s).
 

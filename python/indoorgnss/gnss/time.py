@@ -18,12 +18,24 @@ GPS_EPOCH = _dt.datetime(1980, 1, 6)
 # UTC dates (first day of validity) and GPS - UTC in seconds after them (IERS Bulletin C; IS-GPS-200
 # 20.3.3.5.2.4 broadcasts the current value). The last entry holds until the next announced leap second.
 LEAP_SECONDS_TABLE: tuple[tuple[_dt.datetime, int], ...] = (
-    (_dt.datetime(1981, 7, 1), 1), (_dt.datetime(1982, 7, 1), 2), (_dt.datetime(1983, 7, 1), 3),
-    (_dt.datetime(1985, 7, 1), 4), (_dt.datetime(1988, 1, 1), 5), (_dt.datetime(1990, 1, 1), 6),
-    (_dt.datetime(1991, 1, 1), 7), (_dt.datetime(1992, 7, 1), 8), (_dt.datetime(1993, 7, 1), 9),
-    (_dt.datetime(1994, 7, 1), 10), (_dt.datetime(1996, 1, 1), 11), (_dt.datetime(1997, 7, 1), 12),
-    (_dt.datetime(1999, 1, 1), 13), (_dt.datetime(2006, 1, 1), 14), (_dt.datetime(2009, 1, 1), 15),
-    (_dt.datetime(2012, 7, 1), 16), (_dt.datetime(2015, 7, 1), 17), (_dt.datetime(2017, 1, 1), 18),
+    (_dt.datetime(1981, 7, 1), 1),
+    (_dt.datetime(1982, 7, 1), 2),
+    (_dt.datetime(1983, 7, 1), 3),
+    (_dt.datetime(1985, 7, 1), 4),
+    (_dt.datetime(1988, 1, 1), 5),
+    (_dt.datetime(1990, 1, 1), 6),
+    (_dt.datetime(1991, 1, 1), 7),
+    (_dt.datetime(1992, 7, 1), 8),
+    (_dt.datetime(1993, 7, 1), 9),
+    (_dt.datetime(1994, 7, 1), 10),
+    (_dt.datetime(1996, 1, 1), 11),
+    (_dt.datetime(1997, 7, 1), 12),
+    (_dt.datetime(1999, 1, 1), 13),
+    (_dt.datetime(2006, 1, 1), 14),
+    (_dt.datetime(2009, 1, 1), 15),
+    (_dt.datetime(2012, 7, 1), 16),
+    (_dt.datetime(2015, 7, 1), 17),
+    (_dt.datetime(2017, 1, 1), 18),
 )
 
 

@@ -25,9 +25,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -62,11 +62,10 @@ class SampleFormat:
         return self.quantization_bits * (2 if self.is_complex else 1)
 
     @classmethod
-    def from_name(cls, name: str) -> "SampleFormat":
+    def from_name(cls, name: str) -> SampleFormat:
         key = str(name).strip().lower().replace("_", "-")
         if key not in SAMPLE_FORMATS:
-            raise ConfigurationError(
-                f"unknown sample format {name!r}: expected one of {', '.join(SAMPLE_FORMATS)}")
+            raise ConfigurationError(f"unknown sample format {name!r}: expected one of {', '.join(SAMPLE_FORMATS)}")
         return SAMPLE_FORMATS[key]
 
     def decode(self, raw: np.ndarray, conjugate: bool = False) -> np.ndarray:
@@ -74,9 +73,19 @@ class SampleFormat:
         from indoorgnss import _core
 
         raw = np.ascontiguousarray(raw, dtype=np.uint8).reshape(-1)
-        return _core.decode_samples(raw, self.chunk_bytes, self.word_bytes, self.little_endian,
-                                    self.samples_per_chunk, self.bit_offset, self.quantization_bits,
-                                    self.is_complex, self.encoding, bool(conjugate), self.reversed)
+        return _core.decode_samples(
+            raw,
+            self.chunk_bytes,
+            self.word_bytes,
+            self.little_endian,
+            self.samples_per_chunk,
+            self.bit_offset,
+            self.quantization_bits,
+            self.is_complex,
+            self.encoding,
+            bool(conjugate),
+            self.reversed,
+        )
 
 
 SAMPLE_FORMATS: dict[str, SampleFormat] = {
@@ -97,10 +106,21 @@ class IfSource:
     ``duration_s``.
     """
 
-    def __init__(self, path: Path, sample_format: SampleFormat, fs_hz: float, if_hz: float,
-                 center_frequency_hz: float | None = None, conjugate: bool = False, negate: bool = False,
-                 header_bytes: int = 0, footer_bytes: int = 0, stream_id: str | None = None,
-                 metadata_path: Path | None = None, chunk_count: int | None = None):
+    def __init__(
+        self,
+        path: Path,
+        sample_format: SampleFormat,
+        fs_hz: float,
+        if_hz: float,
+        center_frequency_hz: float | None = None,
+        conjugate: bool = False,
+        negate: bool = False,
+        header_bytes: int = 0,
+        footer_bytes: int = 0,
+        stream_id: str | None = None,
+        metadata_path: Path | None = None,
+        chunk_count: int | None = None,
+    ):
         self.path = path
         self.sample_format = sample_format
         self.fs_hz = float(fs_hz)
@@ -119,7 +139,8 @@ class IfSource:
                 raise InputFileError(
                     f"{path}: {data} bytes are not a whole number of samples of format {sample_format.name!r} "
                     f"({chunk} bytes a chunk of {sample_format.samples_per_chunk} sample(s)): "
-                    f"{data % chunk} byte(s) left over")
+                    f"{data % chunk} byte(s) left over"
+                )
             chunk_count = data // chunk
         self.chunk_count = chunk_count
         self.sample_count = chunk_count * sample_format.samples_per_chunk
@@ -136,8 +157,10 @@ class IfSource:
 
     def __repr__(self) -> str:
         stream = f" stream {self.stream_id!r}" if self.stream_id else ""
-        return (f"IfSource({str(self.path)!r}{stream}: {self.sample_format.name}, fs {self.fs_hz:g} Hz, "
-                f"IF {self.if_hz:g} Hz, {self.sample_count} samples, {self.duration_s:.6g} s)")
+        return (
+            f"IfSource({str(self.path)!r}{stream}: {self.sample_format.name}, fs {self.fs_hz:g} Hz, "
+            f"IF {self.if_hz:g} Hz, {self.sample_count} samples, {self.duration_s:.6g} s)"
+        )
 
     # -- reading ---------------------------------------------------------------------------------
     def _bytes(self) -> np.memmap:
@@ -150,7 +173,7 @@ class IfSource:
         """Release the memory map (reading again reopens it)."""
         self._map = None
 
-    def __enter__(self) -> "IfSource":
+    def __enter__(self) -> IfSource:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -164,7 +187,8 @@ class IfSource:
         if index > self.sample_count:
             raise ConfigurationError(
                 f"{what} {time_s} s is past the end of {self.path.name} ({self.duration_s:.6g} s, "
-                f"{self.sample_count} samples)")
+                f"{self.sample_count} samples)"
+            )
         return index
 
     def read_samples(self, start: int, count: int) -> np.ndarray:
@@ -172,20 +196,21 @@ class IfSource:
         if start < 0 or count < 0 or start + count > self.sample_count:
             raise ConfigurationError(
                 f"samples {start} to {start + count} are outside {self.path.name}, which holds "
-                f"{self.sample_count} samples ({self.duration_s:.6g} s)")
+                f"{self.sample_count} samples ({self.duration_s:.6g} s)"
+            )
         if count == 0:
             return np.zeros(0, dtype=np.complex64)
         spc = self.sample_format.samples_per_chunk
         cb = self.sample_format.chunk_bytes
         first = start // spc
         last = -(-(start + count) // spc)
-        raw = np.asarray(self._bytes()[first * cb:last * cb])
+        raw = np.asarray(self._bytes()[first * cb : last * cb])
         try:
             out = self.sample_format.decode(raw, self.conjugate)
         except ValueError as e:
             raise InputFileError(f"{self.path}: {e}") from None
         skip = start - first * spc
-        out = out[skip:skip + count]
+        out = out[skip : skip + count]
         if self.negate:
             out = -out
         return out
@@ -195,15 +220,25 @@ class IfSource:
         (I, Q) viewing the file without a copy, when the stream is int16-iq and needs no sign change; None
         otherwise (use ``read_samples``)."""
         f = self.sample_format
-        layout = (f.chunk_bytes, f.word_bytes, f.little_endian, f.samples_per_chunk, f.bit_offset, f.quantization_bits,
-                  f.is_complex, f.encoding, f.reversed)
+        layout = (
+            f.chunk_bytes,
+            f.word_bytes,
+            f.little_endian,
+            f.samples_per_chunk,
+            f.bit_offset,
+            f.quantization_bits,
+            f.is_complex,
+            f.encoding,
+            f.reversed,
+        )
         if layout != (4, 2, True, 1, 0, 16, True, "TC", False) or self.conjugate or self.negate:
             return None
         if start < 0 or count < 0 or start + count > self.sample_count:
             raise ConfigurationError(
                 f"samples {start} to {start + count} are outside {self.path.name}, which holds "
-                f"{self.sample_count} samples ({self.duration_s:.6g} s)")
-        return self._bytes()[4 * start:4 * (start + count)].view(np.int16).reshape(count, 2)
+                f"{self.sample_count} samples ({self.duration_s:.6g} s)"
+            )
+        return self._bytes()[4 * start : 4 * (start + count)].view(np.int16).reshape(count, 2)
 
     def read(self, start_s: float = 0.0, duration_s: float | None = None) -> np.ndarray:
         """The samples from ``start_s`` for ``duration_s`` seconds (to the end if None), as complex64."""
@@ -217,7 +252,8 @@ class IfSource:
             if start + count > self.sample_count:
                 raise ConfigurationError(
                     f"{duration_s} s from {start_s} s goes past the end of {self.path.name} "
-                    f"({self.duration_s:.6g} s, {self.sample_count} samples)")
+                    f"({self.duration_s:.6g} s, {self.sample_count} samples)"
+                )
         return self.read_samples(start, count)
 
     def chunks(self, chunk_s: float, start_s: float = 0.0, duration_s: float | None = None) -> Iterator[np.ndarray]:
@@ -238,7 +274,8 @@ class IfSource:
             if stop > self.sample_count:
                 raise ConfigurationError(
                     f"{duration_s} s from {start_s} s goes past the end of {self.path.name} "
-                    f"({self.duration_s:.6g} s, {self.sample_count} samples)")
+                    f"({self.duration_s:.6g} s, {self.sample_count} samples)"
+                )
         return self._chunks(start, stop, step)
 
     def _chunks(self, start: int, stop: int, step: int) -> Iterator[np.ndarray]:
@@ -266,10 +303,17 @@ def _check_rate(name: str, value: float | None, positive: bool) -> None:
         raise ConfigurationError(f"{name} is {value!r}, expected a {'positive ' if positive else ''}frequency in Hz")
 
 
-def open_if(path: str | os.PathLike, *, fs_hz: float | None = None, if_hz: float | None = None,
-            sample_format: str | SampleFormat | None = None, conjugate: bool = False,
-            metadata: str | os.PathLike | None = None, stream: str | None = None,
-            center_frequency_hz: float | None = None) -> IfSource:
+def open_if(
+    path: str | os.PathLike,
+    *,
+    fs_hz: float | None = None,
+    if_hz: float | None = None,
+    sample_format: str | SampleFormat | None = None,
+    conjugate: bool = False,
+    metadata: str | os.PathLike | None = None,
+    stream: str | None = None,
+    center_frequency_hz: float | None = None,
+) -> IfSource:
     """Open one stream of an IF recording.
 
     Either ``sample_format`` (a name of ``SAMPLE_FORMATS`` or a ``SampleFormat``) with ``fs_hz``
@@ -290,8 +334,10 @@ def open_if(path: str | os.PathLike, *, fs_hz: float | None = None, if_hz: float
 
     if metadata is None:
         if stream is not None:
-            raise ConfigurationError(f"stream {stream!r} was given without ION metadata: streams are named "
-                                     "by a .sdrx/.smfx file (metadata=...)")
+            raise ConfigurationError(
+                f"stream {stream!r} was given without ION metadata: streams are named "
+                "by a .sdrx/.smfx file (metadata=...)"
+            )
         if data_path is not None:
             _check_data_file(data_path)
         if sample_format is None:
@@ -299,20 +345,23 @@ def open_if(path: str | os.PathLike, *, fs_hz: float | None = None, if_hz: float
             hint = f"; metadata beside it: {', '.join(p.name for p in beside)} (metadata=...)" if beside else ""
             raise ConfigurationError(
                 f"{data_path}: give the sample format (one of {', '.join(SAMPLE_FORMATS)}) and fs_hz, or an "
-                f"ION metadata file{hint}")
+                f"ION metadata file{hint}"
+            )
         fmt = sample_format if isinstance(sample_format, SampleFormat) else SampleFormat.from_name(sample_format)
         if fs_hz is None:
             raise ConfigurationError(f"{data_path}: give the sampling rate fs_hz (or an ION metadata file)")
         if if_hz is None:
             if not fmt.is_complex:
-                raise ConfigurationError(f"{data_path}: real samples ({fmt.name}) need the intermediate "
-                                         "frequency if_hz")
+                raise ConfigurationError(
+                    f"{data_path}: real samples ({fmt.name}) need the intermediate frequency if_hz"
+                )
             if_hz = 0.0
         return IfSource(data_path, fmt, fs_hz, if_hz, center_frequency_hz, conjugate)
 
     if sample_format is not None:
-        raise ConfigurationError("give either sample_format or ION metadata, not both: the metadata defines "
-                                 "the sample layout")
+        raise ConfigurationError(
+            "give either sample_format or ION metadata, not both: the metadata defines the sample layout"
+        )
     md = ion.read_ion_metadata(metadata)
     if data_path is not None:
         _check_data_file(data_path)
@@ -321,13 +370,15 @@ def open_if(path: str | os.PathLike, *, fs_hz: float | None = None, if_hz: float
             if len(in_file) != 1:
                 raise ConfigurationError(
                     f"{data_path}: the metadata {md.path.name} has {len(in_file)} streams in this file; choose one "
-                    f"with stream= ({', '.join(repr(s) for s in in_file)})")
+                    f"with stream= ({', '.join(repr(s) for s in in_file)})"
+                )
             stream = in_file[0]
         elif stream not in in_file:
             md.lane_of_stream(stream)  # the error listing the ids, where the stream does not exist at all
             raise InputFileError(
                 f"{data_path}: stream {stream!r} of {md.path.name} is not in this file, whose lane holds "
-                f"{', '.join(repr(s) for s in in_file)}")
+                f"{', '.join(repr(s) for s in in_file)}"
+            )
     elif stream is None:
         ids = md.stream_ids()
         with_file = [s for s in ids if (f := md.file_of_lane(md.lane_of_stream(s).id)) is not None and f.exists()]
@@ -337,21 +388,29 @@ def open_if(path: str | os.PathLike, *, fs_hz: float | None = None, if_hz: float
             stream = with_file[0]
         else:
             raise ConfigurationError(
-                f"{md.path}: choose a stream with stream= (streams: {', '.join(repr(s) for s in ids)})")
+                f"{md.path}: choose a stream with stream= (streams: {', '.join(repr(s) for s in ids)})"
+            )
     resolved = md.resolve(stream)
     if data_path is None:
         if resolved.data_file is None:
-            raise InputFileError(f"{md.path}: no <file> maps a data file to lane {resolved.lane_id!r} of "
-                                 f"stream {stream!r}")
+            raise InputFileError(
+                f"{md.path}: no <file> maps a data file to lane {resolved.lane_id!r} of stream {stream!r}"
+            )
         data_path = resolved.data_file
         _check_data_file(data_path)
     chunk_count = resolved.check_file_size(data_path, data_path.stat().st_size)
     src = IfSource(
-        data_path, resolved.sample_format,
+        data_path,
+        resolved.sample_format,
         fs_hz if fs_hz is not None else resolved.fs_hz,
         if_hz if if_hz is not None else resolved.if_hz,
         center_frequency_hz if center_frequency_hz is not None else resolved.center_frequency_hz,
-        conjugate=bool(conjugate) != resolved.conjugate, negate=resolved.negate,
-        header_bytes=resolved.header_bytes, footer_bytes=resolved.footer_bytes, stream_id=stream,
-        metadata_path=md.path, chunk_count=chunk_count)
+        conjugate=bool(conjugate) != resolved.conjugate,
+        negate=resolved.negate,
+        header_bytes=resolved.header_bytes,
+        footer_bytes=resolved.footer_bytes,
+        stream_id=stream,
+        metadata_path=md.path,
+        chunk_count=chunk_count,
+    )
     return src

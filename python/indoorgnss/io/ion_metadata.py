@@ -22,9 +22,9 @@ chunk's unused bits first; ``wordshift="Right"`` reverses the order of a chunk's
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable
 
 from indoorgnss.errors import InputFileError
 from indoorgnss.io.ifdata import SampleFormat
@@ -32,13 +32,26 @@ from indoorgnss.io.ifdata import SampleFormat
 METADATA_SUFFIXES = (".sdrx", ".smfx", ".xml")
 
 _FREQUENCY_UNITS = {"hz": 1.0, "khz": 1e3, "mhz": 1e6, "ghz": 1e9}
-_DURATION_UNITS = {"sec": 1.0, "s": 1.0, "msec": 1e-3, "ms": 1e-3, "usec": 1e-6, "us": 1e-6, "nsec": 1e-9,
-                   "ns": 1e-9, "psec": 1e-12, "ps": 1e-12}
+_DURATION_UNITS = {
+    "sec": 1.0,
+    "s": 1.0,
+    "msec": 1e-3,
+    "ms": 1e-3,
+    "usec": 1e-6,
+    "us": 1e-6,
+    "nsec": 1e-9,
+    "ns": 1e-9,
+    "psec": 1e-12,
+    "ps": 1e-12,
+}
 # Sample formats: complex or real; whether Q (or the real value) is negated; whether I is negated.
 _FORMATS = {  # name: (is_complex, negate_q, negate_i)
-    "IF": (False, False, False), "IFN": (False, False, True),
-    "IQ": (True, False, False), "IQN": (True, True, False),
-    "INQ": (True, False, True), "INQN": (True, True, True),
+    "IF": (False, False, False),
+    "IFN": (False, False, True),
+    "IQ": (True, False, False),
+    "IQN": (True, True, False),
+    "INQ": (True, False, True),
+    "INQN": (True, True, True),
 }
 
 
@@ -144,12 +157,14 @@ class IonStreamLayout:
         if data < 0:
             raise InputFileError(
                 f"{path}: {size} bytes, fewer than the {self.header_bytes}-byte header and "
-                f"{self.footer_bytes}-byte footer that the metadata of lane {self.lane_id!r} describes")
+                f"{self.footer_bytes}-byte footer that the metadata of lane {self.lane_id!r} describes"
+            )
         if data % chunk:
             raise InputFileError(
                 f"{path}: {data} bytes of samples are not a whole number of the {chunk}-byte chunks that the "
                 f"metadata of stream {self.stream_id!r} (lane {self.lane_id!r}) describes: "
-                f"{data % chunk} byte(s) left over")
+                f"{data % chunk} byte(s) left over"
+            )
         return data // chunk
 
 
@@ -173,7 +188,8 @@ class IonMetadata:
                 return lane
         raise InputFileError(
             f"{self.path}: no stream {stream_id!r} in the metadata; its streams are "
-            f"{', '.join(repr(s) for s in self.stream_ids()) or '(none)'}")
+            f"{', '.join(repr(s) for s in self.stream_ids()) or '(none)'}"
+        )
 
     def file_of_lane(self, lane_id: str) -> Path | None:
         for f in self.files:
@@ -190,12 +206,15 @@ class IonMetadata:
             same = target.resolve() == data_path.resolve() if target.exists() and data_path.exists() else False
             if same or url.name == data_path.name:
                 if f.lane_id not in self.lanes:
-                    raise InputFileError(f"{self.path}: <file> {f.url!r} names lane {f.lane_id!r}, which the "
-                                         f"metadata does not define (lanes: {', '.join(self.lanes) or 'none'})")
+                    raise InputFileError(
+                        f"{self.path}: <file> {f.url!r} names lane {f.lane_id!r}, which the "
+                        f"metadata does not define (lanes: {', '.join(self.lanes) or 'none'})"
+                    )
                 return self.lanes[f.lane_id]
         raise InputFileError(
             f"{self.path}: no <file> element names {data_path.name!r}; the metadata maps "
-            f"{', '.join(repr(f.url) for f in self.files) or 'no files'}")
+            f"{', '.join(repr(f.url) for f in self.files) or 'no files'}"
+        )
 
     def streams_of_file(self, data_path: str | Path) -> list[str]:
         return [s.id for s in self.lane_of_file(data_path).streams()]
@@ -210,8 +229,10 @@ class IonMetadata:
         if len(block.chunks) != 1:
             raise InputFileError(f"{where}: blocks of {len(block.chunks)} chunks are not supported (one chunk only)")
         if block.cycles > 0 and (block.size_header or block.size_footer):
-            raise InputFileError(f"{where}: blocks that repeat ({block.cycles} cycles) with a header or footer "
-                                 "inside the data are not supported")
+            raise InputFileError(
+                f"{where}: blocks that repeat ({block.cycles} cycles) with a header or footer "
+                "inside the data are not supported"
+            )
         chunk = block.chunks[0]
         if len(chunk.lumps) != 1:
             raise InputFileError(f"{where}: chunks of {len(chunk.lumps)} lumps are not supported (one lump only)")
@@ -220,8 +241,10 @@ class IonMetadata:
 
         fmt = stream.format.upper()
         if fmt not in _FORMATS:
-            raise InputFileError(f"{where}: sample format {stream.format!r} is not supported "
-                                 "(supported: IF, IFn, IQ, IQn, InQ, InQn; Q-first formats are not)")
+            raise InputFileError(
+                f"{where}: sample format {stream.format!r} is not supported "
+                "(supported: IF, IFn, IQ, IQn, InQ, InQn; Q-first formats are not)"
+            )
         is_complex, negate_q, negate_i = _FORMATS[fmt]
         q = stream.quantization
         bps = q * (2 if is_complex else 1)
@@ -232,14 +255,15 @@ class IonMetadata:
         if sample_bits > stream.packed_bits:
             raise InputFileError(
                 f"{where}: {stream.rate_factor} samples of {bps} bits need {sample_bits} bits, more than the "
-                f"packedbits {stream.packed_bits}")
+                f"packedbits {stream.packed_bits}"
+            )
         lump_bits = lump.bits
         if lump_bits == 0 or lump_bits > chunk_bits:
             raise InputFileError(f"{where}: the lump's {lump_bits} packed bits do not fit the {chunk_bits}-bit chunk")
         repeats = chunk_bits // lump_bits
         unused = chunk_bits - repeats * lump_bits
         head = unused if chunk.padding.lower() == "head" else 0
-        stream_start = sum(s.packed_bits for s in lump.streams[:lump.streams.index(stream)])
+        stream_start = sum(s.packed_bits for s in lump.streams[: lump.streams.index(stream)])
         align = stream.packed_bits - sample_bits if stream.alignment.lower() == "right" else 0
         reversed_ = stream.shift.lower() == "right"
         samples_per_chunk = stream.rate_factor
@@ -249,7 +273,8 @@ class IonMetadata:
             if not contiguous or (stream.rate_factor > 1 and lump_reversed != reversed_):
                 raise InputFileError(
                     f"{where}: {repeats} lumps a chunk interleaving streams (or with padding, or with lump and "
-                    "stream shifts that differ) are not supported")
+                    "stream shifts that differ) are not supported"
+                )
             samples_per_chunk = stream.rate_factor * repeats
             reversed_ = lump_reversed if stream.rate_factor == 1 else reversed_
 
@@ -257,46 +282,68 @@ class IonMetadata:
         if chunk.wordshift.lower() == "right" and chunk.count_words > 1:
             # reversed words: for little-endian words the chunk is one little-endian integer
             if chunk.size_word > 1 and not little:
-                raise InputFileError(f"{where}: wordshift Right with big-endian words of {chunk.size_word} bytes "
-                                     "is not supported")
+                raise InputFileError(
+                    f"{where}: wordshift Right with big-endian words of {chunk.size_word} bytes is not supported"
+                )
             if chunk.bytes > 8:
-                raise InputFileError(f"{where}: wordshift Right on chunks of more than 8 bytes "
-                                     f"({chunk.bytes}) is not supported")
+                raise InputFileError(
+                    f"{where}: wordshift Right on chunks of more than 8 bytes ({chunk.bytes}) is not supported"
+                )
             word_bytes, little = chunk.bytes, True
         if word_bytes > 8:
             raise InputFileError(f"{where}: words of {word_bytes} bytes are not supported (at most 8)")
         encoding = stream.encoding.upper()
         if encoding not in ("TC", "TCA", "OB", "OBA", "SM", "SMA", "FP"):
-            raise InputFileError(f"{where}: encoding {stream.encoding!r} is not supported "
-                                 "(supported: TC, TCA, OB, OBA, SM, SMA, FP)")
+            raise InputFileError(
+                f"{where}: encoding {stream.encoding!r} is not supported (supported: TC, TCA, OB, OBA, SM, SMA, FP)"
+            )
         if encoding == "FP" and q != 32:
             raise InputFileError(f"{where}: FP encoding with quantization {q} is not supported (IEEE float32 only)")
         if not 1 <= q <= 32:
             raise InputFileError(f"{where}: quantization {q} is not supported (1 to 32 bits)")
 
         sample_format = SampleFormat(
-            name=f"ion:{stream_id}", chunk_bytes=chunk.bytes, word_bytes=word_bytes, little_endian=little,
-            samples_per_chunk=samples_per_chunk, bit_offset=head + stream_start + align, quantization_bits=q,
-            is_complex=is_complex, encoding=encoding, reversed=reversed_)
+            name=f"ion:{stream_id}",
+            chunk_bytes=chunk.bytes,
+            word_bytes=word_bytes,
+            little_endian=little,
+            samples_per_chunk=samples_per_chunk,
+            bit_offset=head + stream_start + align,
+            quantization_bits=q,
+            is_complex=is_complex,
+            encoding=encoding,
+            reversed=reversed_,
+        )
 
         system = self.systems.get(lane.system_id)
         if system is None:
-            raise InputFileError(f"{where}: the lane's system {lane.system_id!r} is not defined "
-                                 f"(systems: {', '.join(self.systems) or 'none'})")
+            raise InputFileError(
+                f"{where}: the lane's system {lane.system_id!r} is not defined "
+                f"(systems: {', '.join(self.systems) or 'none'})"
+            )
         band = self.bands.get(stream.band_id)
         if band is None:
-            raise InputFileError(f"{where}: the stream's band {stream.band_id!r} is not defined "
-                                 f"(bands: {', '.join(self.bands) or 'none'})")
+            raise InputFileError(
+                f"{where}: the stream's band {stream.band_id!r} is not defined "
+                f"(bands: {', '.join(self.bands) or 'none'})"
+            )
         return IonStreamLayout(
-            stream_id=stream_id, lane_id=lane.id, sample_format=sample_format,
-            fs_hz=system.freqbase_hz * stream.rate_factor, if_hz=band.translated_frequency_hz,
-            center_frequency_hz=band.center_frequency_hz, data_file=self.file_of_lane(lane.id),
+            stream_id=stream_id,
+            lane_id=lane.id,
+            sample_format=sample_format,
+            fs_hz=system.freqbase_hz * stream.rate_factor,
+            if_hz=band.translated_frequency_hz,
+            center_frequency_hz=band.center_frequency_hz,
+            data_file=self.file_of_lane(lane.id),
             header_bytes=block.size_header if block.cycles == 0 else 0,
             footer_bytes=block.size_footer if block.cycles == 0 else 0,
-            conjugate=negate_q != negate_i, negate=negate_i)
+            conjugate=negate_q != negate_i,
+            negate=negate_i,
+        )
 
 
 # ---------------------------------------------------------------------------------------------- parsing
+
 
 def _local(tag: str) -> str:
     return tag.rsplit("}", 1)[-1] if "}" in tag else tag
@@ -337,8 +384,9 @@ class _Parser:
             raise self.fail(f"{where or _local(el.tag)}: <{name}> is {value}, expected zero or more")
         return value
 
-    def quantity(self, el: ET.Element, name: str, units: dict[str, float], default_unit: str,
-                 where: str, required: bool = True) -> float | None:
+    def quantity(
+        self, el: ET.Element, name: str, units: dict[str, float], default_unit: str, where: str, required: bool = True
+    ) -> float | None:
         c = _child(el, name)
         if c is None or c.text is None or not c.text.strip():
             if required:
@@ -346,8 +394,9 @@ class _Parser:
             return None
         unit = (c.get("format") or default_unit).strip()
         if unit.lower() not in units:
-            raise self.fail(f"{where}: <{name} format={unit!r}> has an unknown unit; expected one of "
-                            f"{', '.join(sorted(units))}")
+            raise self.fail(
+                f"{where}: <{name} format={unit!r}> has an unknown unit; expected one of {', '.join(sorted(units))}"
+            )
         try:
             value = float(c.text.strip())
         except ValueError:
@@ -378,7 +427,8 @@ class _Parser:
             center_frequency_hz=self.quantity(el, "centerfreq", _FREQUENCY_UNITS, "Hz", where),
             translated_frequency_hz=self.quantity(el, "translatedfreq", _FREQUENCY_UNITS, "Hz", where, False) or 0.0,
             bandwidth_hz=self.quantity(el, "bandwidth", _FREQUENCY_UNITS, "Hz", where, False),
-            delay_bias_s=self.quantity(el, "delaybias", _DURATION_UNITS, "sec", where, False))
+            delay_bias_s=self.quantity(el, "delaybias", _DURATION_UNITS, "sec", where, False),
+        )
 
     def stream(self, el: ET.Element, lane_id: str) -> IonStream:
         sid = el.get("id", "")
@@ -387,12 +437,16 @@ class _Parser:
         if band is None or not band.get("id"):
             raise self.fail(f"{where} lacks <band id=...>")
         stream = IonStream(
-            id=sid, rate_factor=self.integer(el, "ratefactor", where=where),
+            id=sid,
+            rate_factor=self.integer(el, "ratefactor", where=where),
             quantization=self.integer(el, "quantization", where=where),
             packed_bits=self.integer(el, "packedbits", where=where),
-            format=self.text(el, "format", where=where), encoding=self.text(el, "encoding", where=where),
-            band_id=band.get("id"), alignment=self.text(el, "alignment", "Undefined"),
-            shift=self.text(el, "shift", "Undefined"))
+            format=self.text(el, "format", where=where),
+            encoding=self.text(el, "encoding", where=where),
+            band_id=band.get("id"),
+            alignment=self.text(el, "alignment", "Undefined"),
+            shift=self.text(el, "shift", "Undefined"),
+        )
         if stream.rate_factor < 1 or stream.quantization < 1:
             raise self.fail(f"{where}: <ratefactor> and <quantization> must be at least 1")
         return stream
@@ -408,16 +462,30 @@ class _Parser:
             chunks = []
             for c in _children(b, "chunk"):
                 lumps = tuple(
-                    IonLump(streams=tuple(self.stream(s, lid) for s in _children(lump, "stream")),
-                            shift=self.text(lump, "shift", "Undefined"))
-                    for lump in _children(c, "lump"))
-                chunks.append(IonChunk(
-                    size_word=self.integer(c, "sizeword", where=f"{where} <chunk>"),
-                    count_words=self.integer(c, "countwords", where=f"{where} <chunk>"),
-                    endian=self.text(c, "endian", "Undefined"), lumps=lumps,
-                    padding=self.text(c, "padding", "None"), wordshift=self.text(c, "wordshift", "Undefined")))
-            blocks.append(IonBlock(cycles=self.integer(b, "cycles", 0), size_header=self.integer(b, "sizeheader", 0),
-                                   size_footer=self.integer(b, "sizefooter", 0), chunks=tuple(chunks)))
+                    IonLump(
+                        streams=tuple(self.stream(s, lid) for s in _children(lump, "stream")),
+                        shift=self.text(lump, "shift", "Undefined"),
+                    )
+                    for lump in _children(c, "lump")
+                )
+                chunks.append(
+                    IonChunk(
+                        size_word=self.integer(c, "sizeword", where=f"{where} <chunk>"),
+                        count_words=self.integer(c, "countwords", where=f"{where} <chunk>"),
+                        endian=self.text(c, "endian", "Undefined"),
+                        lumps=lumps,
+                        padding=self.text(c, "padding", "None"),
+                        wordshift=self.text(c, "wordshift", "Undefined"),
+                    )
+                )
+            blocks.append(
+                IonBlock(
+                    cycles=self.integer(b, "cycles", 0),
+                    size_header=self.integer(b, "sizeheader", 0),
+                    size_footer=self.integer(b, "sizefooter", 0),
+                    chunks=tuple(chunks),
+                )
+            )
         if not blocks:
             raise self.fail(f"{where} has no <block>")
         return IonLane(id=lid, system_id=system.get("id"), blocks=tuple(blocks))
@@ -466,8 +534,9 @@ def read_ion_metadata(path: str | Path) -> IonMetadata:
     except ET.ParseError as e:
         raise InputFileError(f"{path}: not valid XML ({e})") from None
     if _local(root.tag) != "metadata":
-        raise InputFileError(f"{path}: the root element is <{_local(root.tag)}>, expected <metadata> "
-                             "(an ION GNSS SDR metadata file)")
+        raise InputFileError(
+            f"{path}: the root element is <{_local(root.tag)}>, expected <metadata> (an ION GNSS SDR metadata file)"
+        )
     return _Parser(path.resolve(), root).parse()
 
 
@@ -489,7 +558,9 @@ def describe(md: IonMetadata, stream_ids: Iterable[str] | None = None) -> str:
     for sid in stream_ids or md.stream_ids():
         r = md.resolve(sid)
         f = r.sample_format
-        lines.append(f"{sid}: lane {r.lane_id}, {f.quantization_bits}-bit {'I/Q' if f.is_complex else 'real'} "
-                     f"{f.encoding}, fs {r.fs_hz:g} Hz, IF {r.if_hz:.6f} Hz, centre {r.center_frequency_hz:g} Hz, "
-                     f"file {r.data_file.name if r.data_file else '(none)'}")
+        lines.append(
+            f"{sid}: lane {r.lane_id}, {f.quantization_bits}-bit {'I/Q' if f.is_complex else 'real'} "
+            f"{f.encoding}, fs {r.fs_hz:g} Hz, IF {r.if_hz:.6f} Hz, centre {r.center_frequency_hz:g} Hz, "
+            f"file {r.data_file.name if r.data_file else '(none)'}"
+        )
     return "\n".join(lines)

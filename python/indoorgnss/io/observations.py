@@ -14,7 +14,7 @@ values are NaN.
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import pandas as pd
@@ -23,8 +23,16 @@ from indoorgnss.errors import InputFileError
 
 OBSERVATION_COLUMNS = ("gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock")
 
-_DTYPES = {"gps_week": "int64", "tow_s": "float64", "prn": "int64", "pseudorange_m": "float64",
-           "doppler_hz": "float64", "carrier_cycles": "float64", "cn0_dbhz": "float64", "lock": "bool"}
+_DTYPES = {
+    "gps_week": "int64",
+    "tow_s": "float64",
+    "prn": "int64",
+    "pseudorange_m": "float64",
+    "doppler_hz": "float64",
+    "carrier_cycles": "float64",
+    "cn0_dbhz": "float64",
+    "lock": "bool",
+}
 
 
 def observation_table(columns: dict | pd.DataFrame, source: str = "observations") -> pd.DataFrame:

@@ -12,9 +12,9 @@ import datetime as _dt
 from pathlib import Path
 
 from indoorgnss.errors import InputFileError
-from indoorgnss.io.rinex_common import read_version_line
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients, NavigationData
 from indoorgnss.gnss.time import gps_from_datetime
+from indoorgnss.io.rinex_common import read_version_line
 
 # Broadcast-orbit lines after a record's first line, by RINEX 3 system letter (RINEX 3.04 Tables A8-A16).
 _RECORD_LINES = {"G": 7, "E": 7, "C": 7, "J": 7, "I": 7, "R": 3, "S": 3}
@@ -33,7 +33,7 @@ def _number(text: str, path: Path, line_no: int) -> float:
 
 def _fields(line: str, start: int, path: Path, line_no: int) -> list[float]:
     """The four 19-character numbers of a broadcast-orbit line, starting at column ``start``."""
-    return [_number(line[start + 19 * k:start + 19 * (k + 1)], path, line_no) for k in range(4)]
+    return [_number(line[start + 19 * k : start + 19 * (k + 1)], path, line_no) for k in range(4)]
 
 
 def _read_header(lines: list[str], path: Path) -> tuple[float, str, int, NavigationData]:
@@ -52,11 +52,11 @@ def _read_header(lines: list[str], path: Path) -> tuple[float, str, int, Navigat
                 nav.ionosphere = KlobucharCoefficients(tuple(alpha), tuple(beta))
             return version, system, index + 1, nav
         if label == "ION ALPHA":
-            alpha = [_number(line[2 + 12 * k:14 + 12 * k], path, index + 1) for k in range(4)]
+            alpha = [_number(line[2 + 12 * k : 14 + 12 * k], path, index + 1) for k in range(4)]
         elif label == "ION BETA":
-            beta = [_number(line[2 + 12 * k:14 + 12 * k], path, index + 1) for k in range(4)]
+            beta = [_number(line[2 + 12 * k : 14 + 12 * k], path, index + 1) for k in range(4)]
         elif label == "IONOSPHERIC CORR" and line[:4] in ("GPSA", "GPSB"):
-            values = [_number(line[5 + 12 * k:17 + 12 * k], path, index + 1) for k in range(4)]
+            values = [_number(line[5 + 12 * k : 17 + 12 * k], path, index + 1) for k in range(4)]
             alpha, beta = (values, beta) if line[:4] == "GPSA" else (alpha, values)
         elif label == "LEAP SECONDS":
             try:
@@ -80,8 +80,15 @@ def _epoch(fields: list[str], path: Path, line_no: int) -> _dt.datetime:
 
 def _ephemeris(prn: int, toc: _dt.datetime, clock: list[float], orbit: list[list[float]]) -> GpsEphemeris:
     """A GpsEphemeris from the toc epoch, the clock fields of line 1 and broadcast-orbit lines 2-8."""
-    (iode, crs, delta_n, m0), (cuc, e, cus, sqrt_a), (toe, cic, omega0, cis), (i0, crc, omega, omega_dot), \
-        (idot, _codes, week, _l2p), (accuracy, health, tgd, iodc), (transmit, fit, _s1, _s2) = orbit
+    (
+        (iode, crs, delta_n, m0),
+        (cuc, e, cus, sqrt_a),
+        (toe, cic, omega0, cis),
+        (i0, crc, omega, omega_dot),
+        (idot, _codes, week, _l2p),
+        (accuracy, health, tgd, iodc),
+        (transmit, fit, _s1, _s2),
+    ) = orbit
     toc_week, toc_s = gps_from_datetime(toc)
     week = int(week)
     # The RINEX week goes with toe; keep toe within half a week of toc to be safe at week ends.
@@ -90,12 +97,36 @@ def _ephemeris(prn: int, toc: _dt.datetime, clock: list[float], orbit: list[list
     elif toc_s - toe > 302400 and week == toc_week:
         week += 1
     return GpsEphemeris(
-        prn=prn, week=week, toe_s=toe, toc_week=toc_week, toc_s=toc_s,
-        af0_s=clock[0], af1_sps=clock[1], af2_sps2=clock[2], iode=int(iode), iodc=int(iodc),
-        crs_m=crs, crc_m=crc, cus_rad=cus, cuc_rad=cuc, cis_rad=cis, cic_rad=cic,
-        delta_n_radps=delta_n, m0_rad=m0, e=e, sqrt_a_sqrtm=sqrt_a, omega0_rad=omega0, i0_rad=i0,
-        omega_rad=omega, omega_dot_radps=omega_dot, idot_radps=idot, tgd_s=tgd, health=int(health),
-        ura_m=accuracy, fit_interval_h=fit if fit > 0 else 4.0, transmit_tow_s=transmit,
+        prn=prn,
+        week=week,
+        toe_s=toe,
+        toc_week=toc_week,
+        toc_s=toc_s,
+        af0_s=clock[0],
+        af1_sps=clock[1],
+        af2_sps2=clock[2],
+        iode=int(iode),
+        iodc=int(iodc),
+        crs_m=crs,
+        crc_m=crc,
+        cus_rad=cus,
+        cuc_rad=cuc,
+        cis_rad=cis,
+        cic_rad=cic,
+        delta_n_radps=delta_n,
+        m0_rad=m0,
+        e=e,
+        sqrt_a_sqrtm=sqrt_a,
+        omega0_rad=omega0,
+        i0_rad=i0,
+        omega_rad=omega,
+        omega_dot_radps=omega_dot,
+        idot_radps=idot,
+        tgd_s=tgd,
+        health=int(health),
+        ura_m=accuracy,
+        fit_interval_h=fit if fit > 0 else 4.0,
+        transmit_tow_s=transmit,
     )
 
 
@@ -135,16 +166,20 @@ def read_rinex_nav(path: str | Path) -> NavigationData:
         try:
             prn = int(prn_text)
         except ValueError:
-            raise InputFileError(f"{path}: line {index + 1}: expected a PRN in the first columns, found {prn_text!r}") from None
+            raise InputFileError(
+                f"{path}: line {index + 1}: expected a PRN in the first columns, found {prn_text!r}"
+            ) from None
         toc = _epoch(epoch_fields, path, index + 1)
-        clock = [_number(line[start + 19 + 19 * k:start + 38 + 19 * k], path, index + 1) for k in range(3)]
+        clock = [_number(line[start + 19 + 19 * k : start + 38 + 19 * k], path, index + 1) for k in range(3)]
         orbit = []
         for k in range(1, 8):
             line_no = index + k
             text = lines[line_no] if line_no < len(lines) else ""
             if text[:3].strip():  # the next record starts: this record is short
                 if k < 7:
-                    raise InputFileError(f"{path}: line {line_no + 1}: record of G{prn:02d} ends early (expected 8 lines)")
+                    raise InputFileError(
+                        f"{path}: line {line_no + 1}: record of G{prn:02d} ends early (expected 8 lines)"
+                    )
                 text = ""
             orbit.append(_fields(text.ljust(start + 76), start, path, line_no + 1))
         nav.ephemerides.append(_ephemeris(prn, toc, clock, orbit))
@@ -157,8 +192,9 @@ def _nav_field(value: float) -> str:
     return f"{value:19.12E}"
 
 
-def format_rinex3_nav(ephemerides: list[GpsEphemeris], ionosphere: KlobucharCoefficients | None = None,
-                      program: str = "indoorgnss") -> str:
+def format_rinex3_nav(
+    ephemerides: list[GpsEphemeris], ionosphere: KlobucharCoefficients | None = None, program: str = "indoorgnss"
+) -> str:
     """The text of a RINEX 3.05 GPS navigation file with these ephemerides (and the Klobuchar
     coefficients in IONOSPHERIC CORR GPSA/GPSB), in time order."""
     from indoorgnss.gnss.time import datetime_from_gps
@@ -167,8 +203,10 @@ def format_rinex3_nav(ephemerides: list[GpsEphemeris], ionosphere: KlobucharCoef
         return f"{text:<60}{label}"
 
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%d %H%M%S UTC")
-    lines = [header("     3.05           N: GNSS NAV DATA    G: GPS", "RINEX VERSION / TYPE"),
-             header(f"{program:<20}{'':<20}{now}", "PGM / RUN BY / DATE")]
+    lines = [
+        header("     3.05           N: GNSS NAV DATA    G: GPS", "RINEX VERSION / TYPE"),
+        header(f"{program:<20}{'':<20}{now}", "PGM / RUN BY / DATE"),
+    ]
     if ionosphere is not None:
         lines.append(header("GPSA " + "".join(f"{v:12.4E}" for v in ionosphere.alpha), "IONOSPHERIC CORR"))
         lines.append(header("GPSB " + "".join(f"{v:12.4E}" for v in ionosphere.beta), "IONOSPHERIC CORR"))
@@ -177,17 +215,24 @@ def format_rinex3_nav(ephemerides: list[GpsEphemeris], ionosphere: KlobucharCoef
         toc = datetime_from_gps(e.toc_week, e.toc_s)
         transmit = e.transmit_tow_s if e.transmit_tow_s is not None else e.toe_s
         rows = [
-            (e.iode, e.crs_m, e.delta_n_radps, e.m0_rad), (e.cuc_rad, e.e, e.cus_rad, e.sqrt_a_sqrtm),
-            (e.toe_s, e.cic_rad, e.omega0_rad, e.cis_rad), (e.i0_rad, e.crc_m, e.omega_rad, e.omega_dot_radps),
-            (e.idot_radps, 1.0, e.week, 0.0), (e.ura_m, e.health, e.tgd_s, e.iodc), (transmit, e.fit_interval_h),
+            (e.iode, e.crs_m, e.delta_n_radps, e.m0_rad),
+            (e.cuc_rad, e.e, e.cus_rad, e.sqrt_a_sqrtm),
+            (e.toe_s, e.cic_rad, e.omega0_rad, e.cis_rad),
+            (e.i0_rad, e.crc_m, e.omega_rad, e.omega_dot_radps),
+            (e.idot_radps, 1.0, e.week, 0.0),
+            (e.ura_m, e.health, e.tgd_s, e.iodc),
+            (transmit, e.fit_interval_h),
         ]
-        lines.append(f"G{e.prn:02d} {toc:%Y %m %d %H %M %S}" + "".join(_nav_field(v) for v in (e.af0_s, e.af1_sps, e.af2_sps2)))
+        lines.append(
+            f"G{e.prn:02d} {toc:%Y %m %d %H %M %S}" + "".join(_nav_field(v) for v in (e.af0_s, e.af1_sps, e.af2_sps2))
+        )
         lines += ["    " + "".join(_nav_field(v) for v in row) for row in rows]
     return "\n".join(lines) + "\n"
 
 
-def write_rinex_nav(ephemerides: list[GpsEphemeris], path: str | Path,
-                    ionosphere: KlobucharCoefficients | None = None) -> None:
+def write_rinex_nav(
+    ephemerides: list[GpsEphemeris], path: str | Path, ionosphere: KlobucharCoefficients | None = None
+) -> None:
     """Write a RINEX 3.05 GPS navigation file (atomic)."""
     from indoorgnss.io.atomic import write_text_atomically
 

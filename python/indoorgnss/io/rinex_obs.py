@@ -21,10 +21,10 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.errors import InputFileError
-from indoorgnss.io.rinex_common import read_version_line
 from indoorgnss.gnss.time import datetime_from_gps, gps_from_datetime
 from indoorgnss.io.atomic import write_text_atomically
 from indoorgnss.io.observations import OBSERVATION_COLUMNS, observation_table
+from indoorgnss.io.rinex_common import read_version_line
 
 _V3_CODES = {"pseudorange_m": "C1C", "carrier_cycles": "L1C", "doppler_hz": "D1C", "cn0_dbhz": "S1C"}
 _V2_CODES = {"pseudorange_m": "C1", "carrier_cycles": "L1", "doppler_hz": "D1", "cn0_dbhz": "S1"}
@@ -68,7 +68,7 @@ def _parse_header(lines: list[str], path: Path) -> tuple[RinexObsHeader, int]:
             return header, index + 1
         if label == "APPROX POSITION XYZ":
             try:
-                header.approx_position_m = np.array([float(line[14 * k:14 * (k + 1)]) for k in range(3)])
+                header.approx_position_m = np.array([float(line[14 * k : 14 * (k + 1)]) for k in range(3)])
             except ValueError:
                 header.approx_position_m = None
         elif label == "# / TYPES OF OBSERV" and version < 3 and system in "GM ":
@@ -130,7 +130,7 @@ def _satellite_values(fields: list[str], types: list[str], codes: dict[str, str]
 def _split_fields(text: str, count: int) -> list[str]:
     """``count`` 16-character observation fields of a line (padded)."""
     text = text.ljust(16 * count)
-    return [text[16 * k:16 * (k + 1)] for k in range(count)]
+    return [text[16 * k : 16 * (k + 1)] for k in range(count)]
 
 
 def _flag_and_count(flag_text: str, count_text: str, path: Path, index: int) -> tuple[int, int]:
@@ -194,16 +194,18 @@ def _read_v2(lines: list[str], start: int, header: RinexObsHeader, path: Path, r
             index += 1 + count
             continue
         try:
-            year, month, day, hour, minute = (int(line[k:k + 3]) for k in (0, 3, 6, 9, 12))
+            year, month, day, hour, minute = (int(line[k : k + 3]) for k in (0, 3, 6, 9, 12))
             second = float(line[15:26])
         except ValueError:
-            raise InputFileError(f"{path}: line {index + 1}: expected an epoch record ' yy mm dd hh mm ss.sssssss  f nn'") from None
+            raise InputFileError(
+                f"{path}: line {index + 1}: expected an epoch record ' yy mm dd hh mm ss.sssssss  f nn'"
+            ) from None
         satellites = []
         sat_line = index
         while len(satellites) < count:
             text = lines[sat_line] if sat_line < len(lines) else ""
             for k in range(12):
-                sat = text[32 + 3 * k:35 + 3 * k]
+                sat = text[32 + 3 * k : 35 + 3 * k]
                 if len(satellites) < count and sat.strip():
                     satellites.append(sat)
             sat_line += 1
@@ -218,7 +220,9 @@ def _read_v2(lines: list[str], start: int, header: RinexObsHeader, path: Path, r
             if system != "G":
                 header.skipped_systems[system] = header.skipped_systems.get(system, 0) + 1
                 continue
-            fields = [block[80 * (k // 5) + 16 * (k % 5):80 * (k // 5) + 16 * (k % 5) + 16] for k in range(len(types))]
+            fields = [
+                block[80 * (k // 5) + 16 * (k % 5) : 80 * (k // 5) + 16 * (k % 5) + 16] for k in range(len(types))
+            ]
             values, lock = _satellite_values(fields, types, _V2_CODES)
             rows.add(week, tow, int(sat[1:3]), values, lock)
 
@@ -289,8 +293,11 @@ def format_rinex3(table: pd.DataFrame, approx_position_m=None, marker: str = "in
         _header_line("".join(f"{v:14.4f}" for v in position), "APPROX POSITION XYZ"),
         _header_line("        0.0000        0.0000        0.0000", "ANTENNA: DELTA H/E/N"),
         _header_line("G    4 C1C L1C D1C S1C", "SYS / # / OBS TYPES"),
-        _header_line(f"  {first_epoch[0:4]}    {first_epoch[5:7]}    {first_epoch[8:10]}    {first_epoch[11:13]}    "
-                     f"{first_epoch[14:16]}  {float(first_epoch[16:27]):11.7f}     GPS", "TIME OF FIRST OBS"),
+        _header_line(
+            f"  {first_epoch[0:4]}    {first_epoch[5:7]}    {first_epoch[8:10]}    {first_epoch[11:13]}    "
+            f"{first_epoch[14:16]}  {float(first_epoch[16:27]):11.7f}     GPS",
+            "TIME OF FIRST OBS",
+        ),
         _header_line("G L1C  0.00000", "SYS / PHASE SHIFT"),
         _header_line("", "END OF HEADER"),
     ]
@@ -298,8 +305,13 @@ def format_rinex3(table: pd.DataFrame, approx_position_m=None, marker: str = "in
         lines.append(_epoch_line(int(week), float(tow), len(rows)))
         for row in rows.itertuples(index=False):
             lli = 0 if row.lock or not np.isfinite(row.carrier_cycles) else 1
-            lines.append(f"G{row.prn:02d}" + _field(row.pseudorange_m) + _field(row.carrier_cycles, lli)
-                         + _field(row.doppler_hz) + _field(row.cn0_dbhz).rstrip())
+            lines.append(
+                f"G{row.prn:02d}"
+                + _field(row.pseudorange_m)
+                + _field(row.carrier_cycles, lli)
+                + _field(row.doppler_hz)
+                + _field(row.cn0_dbhz).rstrip()
+            )
     return "\n".join(line.rstrip() for line in lines) + "\n"
 
 

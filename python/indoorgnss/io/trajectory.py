@@ -39,9 +39,13 @@ def read_truth(path: str | Path) -> pd.DataFrame:
         except ValueError:
             if not rows and number == 1:
                 continue  # a header line
-            raise InputFileError(f"{path}: line {number}: expected numbers 'week, tow_s, lat_deg, lon_deg, height_m'") from None
+            raise InputFileError(
+                f"{path}: line {number}: expected numbers 'week, tow_s, lat_deg, lon_deg, height_m'"
+            ) from None
         if len(values) < 5:
-            raise InputFileError(f"{path}: line {number}: expected 5 columns (week, tow_s, lat_deg, lon_deg, height_m), found {len(values)}")
+            raise InputFileError(
+                f"{path}: line {number}: expected 5 columns (week, tow_s, lat_deg, lon_deg, height_m), found {len(values)}"
+            )
         if not (-90 <= values[2] <= 90 and -360 <= values[3] <= 360):
             raise InputFileError(f"{path}: line {number}: latitude/longitude out of range (expected degrees)")
         rows.append(values)

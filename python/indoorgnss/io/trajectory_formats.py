@@ -34,6 +34,7 @@ MAX_KML_PLACEMARKS = 2000
 
 # ----------------------------------------------------------------------------------------------- helpers
 
+
 def _check_columns(trajectory: pd.DataFrame) -> None:
     missing = [name for name in REQUIRED_COLUMNS if name not in trajectory.columns]
     if missing:
@@ -105,6 +106,7 @@ def _property(name: str, value: Any) -> Any:
 
 # -------------------------------------------------------------------------------------------------- KML
 
+
 def _kml_coordinate(lat: float, lon: float, height: float) -> str:
     text = f"{_wrap_longitude(lon):.10f},{float(lat):.10f}"
     if _finite(height):
@@ -135,8 +137,13 @@ def _kml_style(document: ET.Element, style_id: str, color: str, *, line: bool) -
         _sub(label_style, "scale", "0")
 
 
-def format_kml(trajectory: pd.DataFrame, name: str = "indoorgnss", *, leap_seconds: int | None = None,
-               max_placemarks: int = MAX_KML_PLACEMARKS) -> str:
+def format_kml(
+    trajectory: pd.DataFrame,
+    name: str = "indoorgnss",
+    *,
+    leap_seconds: int | None = None,
+    max_placemarks: int = MAX_KML_PLACEMARKS,
+) -> str:
     """KML 2.2 text of a trajectory (see ``write_kml``)."""
     _check_columns(trajectory)
     if max_placemarks < 1:
@@ -192,8 +199,14 @@ def format_kml(trajectory: pd.DataFrame, name: str = "indoorgnss", *, leap_secon
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def write_kml(trajectory: pd.DataFrame, path: str | os.PathLike, name: str = "indoorgnss", *,
-              leap_seconds: int | None = None, max_placemarks: int = MAX_KML_PLACEMARKS) -> None:
+def write_kml(
+    trajectory: pd.DataFrame,
+    path: str | os.PathLike,
+    name: str = "indoorgnss",
+    *,
+    leap_seconds: int | None = None,
+    max_placemarks: int = MAX_KML_PLACEMARKS,
+) -> None:
     """Write a KML 2.2 document (UTF-8, atomically): a LineString Placemark through the valid epochs
     (lon,lat,height, ``altitudeMode`` absolute, ellipsoidal height; omitted with fewer than two valid
     epochs) and a Folder of Point Placemarks, one per located epoch thinned to every k-th so that there are
@@ -205,6 +218,7 @@ def write_kml(trajectory: pd.DataFrame, path: str | os.PathLike, name: str = "in
 
 
 # ---------------------------------------------------------------------------------------------- GeoJSON
+
 
 def _geojson_position(lat: float, lon: float, height: float) -> list[float]:
     position = [_wrap_longitude(lon), float(lat)]
@@ -221,19 +235,32 @@ def geojson_feature_collection(trajectory: pd.DataFrame) -> dict:
     height = trajectory["height_m"].to_numpy(dtype=float)
     valid = valid_mask(trajectory)
     track_rows = np.flatnonzero(valid)
-    line = ({"type": "LineString", "coordinates": [_geojson_position(lat[i], lon[i], height[i]) for i in track_rows]}
-            if len(track_rows) >= 2 else None)
-    features: list[dict] = [{"type": "Feature", "geometry": line,
-                             "properties": {"kind": "track", "num_epochs": int(len(track_rows))}}]
+    line = (
+        {"type": "LineString", "coordinates": [_geojson_position(lat[i], lon[i], height[i]) for i in track_rows]}
+        if len(track_rows) >= 2
+        else None
+    )
+    features: list[dict] = [
+        {"type": "Feature", "geometry": line, "properties": {"kind": "track", "num_epochs": int(len(track_rows))}}
+    ]
     columns = ["gps_week", "tow_s", "height_m", *_optional_columns(trajectory)]
     located = np.flatnonzero(_located_mask(trajectory))
     for position, row in zip(located, trajectory.iloc[located][columns].to_dict("records")):
-        properties = {"kind": "epoch", **{column: _property(column, row[column]) for column in columns},
-                      "valid": bool(valid[position])}
-        features.append({"type": "Feature",
-                         "geometry": {"type": "Point",
-                                      "coordinates": _geojson_position(lat[position], lon[position], height[position])},
-                         "properties": properties})
+        properties = {
+            "kind": "epoch",
+            **{column: _property(column, row[column]) for column in columns},
+            "valid": bool(valid[position]),
+        }
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {
+                    "type": "Point",
+                    "coordinates": _geojson_position(lat[position], lon[position], height[position]),
+                },
+                "properties": properties,
+            }
+        )
     return {"type": "FeatureCollection", "features": features}
 
 
@@ -248,6 +275,7 @@ def write_geojson(trajectory: pd.DataFrame, path: str | os.PathLike) -> None:
 
 
 # ------------------------------------------------------------------------------------------------- NMEA
+
 
 def nmea_checksum(body: str) -> str:
     """The NMEA 0183 checksum of a sentence body (the characters between ``$`` and ``*``): XOR of the
@@ -307,9 +335,23 @@ def nmea_gga(row: Mapping[str, Any] | pd.Series, leap_seconds: int | None = None
     satellites = f"{int(num_sats):02d}" if _finite(num_sats) else ""
     hdop = get("hdop")
     hdop_text = f"{float(hdop):.2f}" if _finite(hdop) else ""
-    fields = ["GPGGA", _nmea_time(get("gps_week"), get("tow_s"), leap_seconds),
-              lat_text, lat_hemisphere, lon_text, lon_hemisphere, "1" if valid else "0",
-              satellites, hdop_text, altitude, "M", "0.0", "M", "", ""]
+    fields = [
+        "GPGGA",
+        _nmea_time(get("gps_week"), get("tow_s"), leap_seconds),
+        lat_text,
+        lat_hemisphere,
+        lon_text,
+        lon_hemisphere,
+        "1" if valid else "0",
+        satellites,
+        hdop_text,
+        altitude,
+        "M",
+        "0.0",
+        "M",
+        "",
+        "",
+    ]
     body = ",".join(fields)
     return f"${body}*{nmea_checksum(body)}"
 

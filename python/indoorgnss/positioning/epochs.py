@@ -9,7 +9,7 @@ previous epoch's solution; optionally solve velocity and clock drift from Dopple
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import pandas as pd
@@ -19,11 +19,19 @@ from indoorgnss.gnss.frames import ecef_to_geodetic
 from indoorgnss.gnss.orbits import transmit_state
 from indoorgnss.io.observations import epochs
 from indoorgnss.positioning.wls import (
-    Fit, PseudorangeInput, SolverConfig, Status, satellite_geometry, solve_position, solve_velocity,
+    Fit,
+    PseudorangeInput,
+    SolverConfig,
+    Status,
+    satellite_geometry,
+    solve_position,
+    solve_velocity,
 )
 
 
-def epoch_input(rows: pd.DataFrame, week: int, tow: float, store: EphemerisStore, config: SolverConfig) -> tuple[PseudorangeInput, np.ndarray]:
+def epoch_input(
+    rows: pd.DataFrame, week: int, tow: float, store: EphemerisStore, config: SolverConfig
+) -> tuple[PseudorangeInput, np.ndarray]:
     """The usable pseudoranges of one epoch's rows (finite, ephemeris, C/N0 pre-filter) and their
     Doppler (Hz, NaN where absent)."""
     prns, ranges, cn0, states, doppler = [], [], [], [], []
@@ -52,20 +60,47 @@ def _velocity_fit(data: PseudorangeInput, doppler: np.ndarray, position: np.ndar
     if keep.sum() < 4:
         return Fit(Status.TOO_FEW_SATELLITES)
     index = np.flatnonzero(keep)
-    return solve_velocity(geometry.subset(index), [data.states[i] for i in index], [data.prns[i] for i in index], doppler[index],
-                          data.cn0_dbhz[index], config)
+    return solve_velocity(
+        geometry.subset(index),
+        [data.states[i] for i in index],
+        [data.prns[i] for i in index],
+        doppler[index],
+        data.cn0_dbhz[index],
+        config,
+    )
 
 
 def _row(week: int, tow: float, fit: Fit, velocity: Fit | None) -> dict:
     """One trajectory-table row from a position fit and an optional velocity fit."""
-    row = {"gps_week": week, "tow_s": tow, "lat_deg": np.nan, "lon_deg": np.nan, "height_m": np.nan,
-           "ve_mps": np.nan, "vn_mps": np.nan, "vu_mps": np.nan, "clock_bias_m": np.nan, "clock_drift_mps": np.nan,
-           "gdop": fit.dops.gdop, "pdop": fit.dops.pdop, "hdop": fit.dops.hdop, "vdop": fit.dops.vdop,
-           "tdop": fit.dops.tdop, "num_sats": len(fit.used) if fit.status is Status.OK else 0,
-           "num_excluded": len(fit.excluded), "num_flagged": len(fit.flagged), "status": fit.status.value}
+    row = {
+        "gps_week": week,
+        "tow_s": tow,
+        "lat_deg": np.nan,
+        "lon_deg": np.nan,
+        "height_m": np.nan,
+        "ve_mps": np.nan,
+        "vn_mps": np.nan,
+        "vu_mps": np.nan,
+        "clock_bias_m": np.nan,
+        "clock_drift_mps": np.nan,
+        "gdop": fit.dops.gdop,
+        "pdop": fit.dops.pdop,
+        "hdop": fit.dops.hdop,
+        "vdop": fit.dops.vdop,
+        "tdop": fit.dops.tdop,
+        "num_sats": len(fit.used) if fit.status is Status.OK else 0,
+        "num_excluded": len(fit.excluded),
+        "num_flagged": len(fit.flagged),
+        "status": fit.status.value,
+    }
     if fit.status is Status.OK:
         lat, lon, height = ecef_to_geodetic(fit.x[:3])
-        row.update(lat_deg=float(np.degrees(lat)), lon_deg=float(np.degrees(lon)), height_m=float(height), clock_bias_m=fit.x[3])
+        row.update(
+            lat_deg=float(np.degrees(lat)),
+            lon_deg=float(np.degrees(lon)),
+            height_m=float(height),
+            clock_bias_m=fit.x[3],
+        )
     if velocity is not None:
         row["velocity_status"] = velocity.status.value
         row["num_sats_doppler"] = len(velocity.used) if velocity.status is Status.OK else 0
@@ -74,8 +109,12 @@ def _row(week: int, tow: float, fit: Fit, velocity: Fit | None) -> dict:
     return row
 
 
-def iter_solutions(observations: pd.DataFrame, navigation: NavigationData, config: SolverConfig = SolverConfig(),
-                   velocity: bool = False) -> Iterator[dict]:
+def iter_solutions(
+    observations: pd.DataFrame,
+    navigation: NavigationData,
+    config: SolverConfig = SolverConfig(),
+    velocity: bool = False,
+) -> Iterator[dict]:
     """Trajectory-table rows, one per epoch of the observation table, as they are solved."""
     store = EphemerisStore(navigation)
     previous = None
@@ -85,12 +124,18 @@ def iter_solutions(observations: pd.DataFrame, navigation: NavigationData, confi
         previous = fit.x.copy() if fit.status is Status.OK else None
         velocity_fit = None
         if velocity:
-            velocity_fit = _velocity_fit(data, doppler, fit.x[:3], config) if fit.status is Status.OK else Fit(fit.status)
+            velocity_fit = (
+                _velocity_fit(data, doppler, fit.x[:3], config) if fit.status is Status.OK else Fit(fit.status)
+            )
         yield _row(week, tow, fit, velocity_fit)
 
 
-def solve_table(observations: pd.DataFrame, navigation: NavigationData, config: SolverConfig = SolverConfig(),
-                velocity: bool = False) -> pd.DataFrame:
+def solve_table(
+    observations: pd.DataFrame,
+    navigation: NavigationData,
+    config: SolverConfig = SolverConfig(),
+    velocity: bool = False,
+) -> pd.DataFrame:
     """The trajectory table (DESIGN.md columns plus clock, DOP, satellite-count and status columns) of
     single-point solutions at every epoch of an observation table."""
     return pd.DataFrame(list(iter_solutions(observations, navigation, config, velocity)))

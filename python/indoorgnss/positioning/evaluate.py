@@ -91,10 +91,16 @@ def enu_errors(solution: pd.DataFrame, truth: pd.DataFrame, max_gap_s: float = 1
     columns = [truth[c].to_numpy(float)[order] for c in ("lat_deg", "lon_deg", "height_m")]
     interpolated = [c[left] + fraction * (c[right] - c[left]) for c in columns]
     lat_t, lon_t, h_t = (np.radians(interpolated[0]), np.radians(interpolated[1]), interpolated[2])
-    sol_ecef = geodetic_to_ecef(np.radians(solution["lat_deg"].to_numpy(float)), np.radians(solution["lon_deg"].to_numpy(float)),
-                                solution["height_m"].to_numpy(float))
+    sol_ecef = geodetic_to_ecef(
+        np.radians(solution["lat_deg"].to_numpy(float)),
+        np.radians(solution["lon_deg"].to_numpy(float)),
+        solution["height_m"].to_numpy(float),
+    )
     truth_ecef = geodetic_to_ecef(lat_t, lon_t, h_t)
-    errors = [ecef_to_enu_matrix(la, lo) @ d for la, lo, d in zip(lat_t[inside], lon_t[inside], (sol_ecef - truth_ecef)[inside])]
+    errors = [
+        ecef_to_enu_matrix(la, lo) @ d
+        for la, lo, d in zip(lat_t[inside], lon_t[inside], (sol_ecef - truth_ecef)[inside])
+    ]
     return np.array(errors).reshape(-1, 3)
 
 
@@ -188,12 +194,16 @@ def _availability(all_t: np.ndarray, t_sol: np.ndarray, t_truth: np.ndarray, mat
         return float("nan"), 0
     if len(t_sol) == 0:
         return 0.0, len(t_truth)
-    index = np.clip(np.searchsorted(t_sol, t_truth), 1, len(t_sol) - 1) if len(t_sol) > 1 else np.zeros(len(t_truth), int)
+    index = (
+        np.clip(np.searchsorted(t_sol, t_truth), 1, len(t_sol) - 1) if len(t_sol) > 1 else np.zeros(len(t_truth), int)
+    )
     nearest = np.minimum(np.abs(t_sol[index] - t_truth), np.abs(t_sol[np.maximum(index - 1, 0)] - t_truth))
     return float(np.mean(nearest <= match_s)), len(t_truth)
 
 
-def availability(solution: pd.DataFrame, truth: pd.DataFrame, match_s: float = 0.5, velocity: bool = False) -> tuple[float, int]:
+def availability(
+    solution: pd.DataFrame, truth: pd.DataFrame, match_s: float = 0.5, velocity: bool = False
+) -> tuple[float, int]:
     """Fraction of truth epochs within the solution's time span that have a valid solution (with
     ``velocity``: a valid velocity) within ``match_s``, and the number of those truth epochs."""
     return _availability(_times(solution), np.sort(_times(_valid(solution, velocity))), _times(truth), match_s)
@@ -202,8 +212,11 @@ def availability(solution: pd.DataFrame, truth: pd.DataFrame, match_s: float = 0
 def _rms(errors: np.ndarray) -> tuple[float, float, float]:
     """Horizontal, vertical and 3D RMS of ENU errors (k x 3)."""
     horizontal = np.hypot(errors[:, 0], errors[:, 1])
-    return (float(np.sqrt(np.mean(horizontal ** 2))), float(np.sqrt(np.mean(errors[:, 2] ** 2))),
-            float(np.sqrt(np.mean(np.sum(errors ** 2, axis=1)))))
+    return (
+        float(np.sqrt(np.mean(horizontal**2))),
+        float(np.sqrt(np.mean(errors[:, 2] ** 2))),
+        float(np.sqrt(np.mean(np.sum(errors**2, axis=1)))),
+    )
 
 
 def evaluate(solution: pd.DataFrame, truth: pd.DataFrame, max_gap_s: float = 1.5, match_s: float = 0.5) -> Evaluation:
@@ -215,8 +228,9 @@ def evaluate(solution: pd.DataFrame, truth: pd.DataFrame, max_gap_s: float = 1.5
     return Evaluation(avail, count, len(errors), *_rms(errors))
 
 
-def evaluate_velocity(solution: pd.DataFrame, truth: pd.DataFrame, max_gap_s: float = 1.5,
-                      match_s: float = 0.5) -> VelocityEvaluation:
+def evaluate_velocity(
+    solution: pd.DataFrame, truth: pd.DataFrame, max_gap_s: float = 1.5, match_s: float = 0.5
+) -> VelocityEvaluation:
     """Availability of velocity solutions and horizontal, vertical and 3D RMS velocity errors (m/s) of a
     trajectory table (``ve_mps, vn_mps, vu_mps``) against the velocity derived from a truth track of
     positions (``truth_velocity_enu``). ``max_gap_s`` bounds both the finite differences and the

@@ -69,9 +69,9 @@ def cofactor(model, elevation_rad, cn0_dbhz, cn0_zenith_dbhz: float = 50.0) -> n
 
 def pseudorange_variance_m2(config: WeightingConfig, elevation_rad, cn0_dbhz) -> np.ndarray:
     """Pseudorange variances sigma^2 Q (m^2) of thesis Equations 5-1, 5-3, 5-5."""
-    return config.sigma_pseudorange_m ** 2 * cofactor(config.model, elevation_rad, cn0_dbhz, config.cn0_zenith_dbhz)
+    return config.sigma_pseudorange_m**2 * cofactor(config.model, elevation_rad, cn0_dbhz, config.cn0_zenith_dbhz)
 
 
 def doppler_variance_hz2(config: WeightingConfig, elevation_rad, cn0_dbhz) -> np.ndarray:
     """Doppler variances sigma^2 Q (Hz^2) of thesis Equations 5-1, 5-3, 5-5."""
-    return config.sigma_doppler_hz ** 2 * cofactor(config.model, elevation_rad, cn0_dbhz, config.cn0_zenith_dbhz)
+    return config.sigma_doppler_hz**2 * cofactor(config.model, elevation_rad, cn0_dbhz, config.cn0_zenith_dbhz)

@@ -21,9 +21,9 @@ unweighted geometry in ENU. Too few observations give a status, not an exception
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Callable
 
 import numpy as np
 
@@ -92,7 +92,9 @@ class Fit:
     iterations: int = 0
 
 
-def weighted_least_squares(h: np.ndarray, y: np.ndarray, variances: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def weighted_least_squares(
+    h: np.ndarray, y: np.ndarray, variances: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """x = (H^T W H)^-1 H^T W y with W = diag(1/variances) (thesis Equations 4-17, 4-22); returns x, its
     covariance (H^T W H)^-1, residuals v = y - H x and standardized residuals v_i / sqrt(Q_vv,ii)."""
     weights = 1.0 / variances
@@ -111,8 +113,13 @@ def dilution_of_precision(h_enu: np.ndarray) -> Dops:
     q = np.linalg.inv(h_enu.T @ h_enu)
     d = np.diag(q)
     tdop = float(np.sqrt(d[3])) if len(d) > 3 else np.nan
-    return Dops(gdop=float(np.sqrt(d.sum())), pdop=float(np.sqrt(d[:3].sum())), hdop=float(np.sqrt(d[:2].sum())),
-                vdop=float(np.sqrt(d[2])), tdop=tdop)
+    return Dops(
+        gdop=float(np.sqrt(d.sum())),
+        pdop=float(np.sqrt(d[:3].sum())),
+        hdop=float(np.sqrt(d[:2].sum())),
+        vdop=float(np.sqrt(d[2])),
+        tdop=tdop,
+    )
 
 
 def snooping(solve: Callable[[np.ndarray], Fit], labels: list, n_unknowns: int, config: SolverConfig) -> Fit:
@@ -123,13 +130,15 @@ def snooping(solve: Callable[[np.ndarray], Fit], labels: list, n_unknowns: int, 
     excluded = []
     while True:
         if keep.sum() < n_unknowns:
-            return Fit(Status.TOO_FEW_SATELLITES, used=[l for l, k in zip(labels, keep) if k], excluded=excluded)
+            return Fit(
+                Status.TOO_FEW_SATELLITES, used=[label for label, k in zip(labels, keep) if k], excluded=excluded
+            )
         fit = solve(keep)
         fit.excluded = excluded
         if fit.status is not Status.OK or not config.residual_test or len(fit.used) <= n_unknowns:
             return fit
         kept = fit.used  # the observations the fit used, in the order of its residuals
-        fit.flagged = [l for l, w in zip(kept, fit.standardized) if abs(w) > config.outlier_threshold]
+        fit.flagged = [label for label, w in zip(kept, fit.standardized) if abs(w) > config.outlier_threshold]
         can_drop = config.exclude_outliers and len(kept) - 1 > n_unknowns and len(excluded) < config.max_exclusions
         if fit.flagged and not can_drop and config.reject_failed_test:
             fit.status = Status.RESIDUAL_TEST_FAILED
@@ -180,10 +189,18 @@ class Geometry:
     elevation: np.ndarray
     on_earth: bool
 
-    def subset(self, index: np.ndarray) -> "Geometry":
+    def subset(self, index: np.ndarray) -> Geometry:
         """The geometry of the satellites at ``index`` only."""
-        return Geometry(self.positions[index], self.velocities[index], self.ranges[index], self.unit_ecef[index],
-                        self.unit_enu[index], self.azimuth[index], self.elevation[index], self.on_earth)
+        return Geometry(
+            self.positions[index],
+            self.velocities[index],
+            self.ranges[index],
+            self.unit_ecef[index],
+            self.unit_enu[index],
+            self.azimuth[index],
+            self.elevation[index],
+            self.on_earth,
+        )
 
 
 def satellite_geometry(receiver_ecef: np.ndarray, states: list[SatelliteState]) -> Geometry:
@@ -210,8 +227,13 @@ def satellite_geometry(receiver_ecef: np.ndarray, states: list[SatelliteState]) 
     return Geometry(positions, velocities, ranges, unit, unit_enu, azimuth, elevation, on_earth)
 
 
-def atmospheric_delays_m(receiver_ecef: np.ndarray, geometry: Geometry, tow_s: float,
-                         ionosphere: KlobucharCoefficients | None, config: SolverConfig) -> np.ndarray:
+def atmospheric_delays_m(
+    receiver_ecef: np.ndarray,
+    geometry: Geometry,
+    tow_s: float,
+    ionosphere: KlobucharCoefficients | None,
+    config: SolverConfig,
+) -> np.ndarray:
     """Klobuchar ionosphere plus standard troposphere delays (m) of each satellite; zero while the
     receiver estimate is not yet near the Earth's surface."""
     delays = np.zeros(len(geometry.ranges))
@@ -226,8 +248,13 @@ def atmospheric_delays_m(receiver_ecef: np.ndarray, geometry: Geometry, tow_s: f
     return delays
 
 
-def _position_gauss_newton(data: PseudorangeInput, keep: np.ndarray, x0: np.ndarray,
-                           ionosphere: KlobucharCoefficients | None, config: SolverConfig) -> Fit:
+def _position_gauss_newton(
+    data: PseudorangeInput,
+    keep: np.ndarray,
+    x0: np.ndarray,
+    ionosphere: KlobucharCoefficients | None,
+    config: SolverConfig,
+) -> Fit:
     """Gauss-Newton iterations of the linearised pseudorange equations on the kept satellites; the
     elevation mask and the elevation weighting apply once the estimate is near the Earth's surface."""
     x = x0.astype(float).copy()
@@ -258,8 +285,12 @@ def _position_gauss_newton(data: PseudorangeInput, keep: np.ndarray, x0: np.ndar
     return Fit(Status.NOT_CONVERGED, x=x, used=prns, iterations=config.max_iterations)
 
 
-def solve_position(data: PseudorangeInput, ionosphere: KlobucharCoefficients | None = None,
-                   config: SolverConfig = SolverConfig(), initial: np.ndarray | None = None) -> Fit:
+def solve_position(
+    data: PseudorangeInput,
+    ionosphere: KlobucharCoefficients | None = None,
+    config: SolverConfig = SolverConfig(),
+    initial: np.ndarray | None = None,
+) -> Fit:
     """Receiver ECEF position and clock bias c dt (m), x = [x, y, z, c dt], from one epoch's
     pseudoranges by iterated weighted least squares with the residual test (see module docstring)."""
     x0 = np.zeros(4) if initial is None else np.asarray(initial, dtype=float)
@@ -280,8 +311,9 @@ def solve_position(data: PseudorangeInput, ionosphere: KlobucharCoefficients | N
 # Velocity from Doppler
 
 
-def doppler_observations(geometry: Geometry, states: list[SatelliteState], doppler_hz: np.ndarray,
-                         wavelength_m: float = GPS_L1_WAVELENGTH_M) -> np.ndarray:
+def doppler_observations(
+    geometry: Geometry, states: list[SatelliteState], doppler_hz: np.ndarray, wavelength_m: float = GPS_L1_WAVELENGTH_M
+) -> np.ndarray:
     """y_i = -lambda f_D,i - u_i . v_sat,i + c dt_sv_dot,i (m/s): the Doppler range rate with the
     satellite motion and clock drift removed, the left side of thesis Equation 4-22."""
     drift = np.array([s.clock_drift_sps for s in states]) * SPEED_OF_LIGHT_MPS
@@ -289,26 +321,46 @@ def doppler_observations(geometry: Geometry, states: list[SatelliteState], doppl
     return -wavelength_m * doppler_hz - satellite_rate + drift
 
 
-def solve_velocity(geometry: Geometry, states: list[SatelliteState], prns: list[int], doppler_hz: np.ndarray,
-                   cn0_dbhz: np.ndarray, config: SolverConfig = SolverConfig(),
-                   wavelength_m: float = GPS_L1_WAVELENGTH_M) -> Fit:
+def solve_velocity(
+    geometry: Geometry,
+    states: list[SatelliteState],
+    prns: list[int],
+    doppler_hz: np.ndarray,
+    cn0_dbhz: np.ndarray,
+    config: SolverConfig = SolverConfig(),
+    wavelength_m: float = GPS_L1_WAVELENGTH_M,
+) -> Fit:
     """Receiver velocity (E, N, U, m/s) and clock drift c dt_dot (m/s), x = [v_E, v_N, v_U, c dt_dot],
     from Doppler at a known receiver position (thesis Equations 4-19 to 4-22), with the residual test."""
     y = doppler_observations(geometry, states, doppler_hz, wavelength_m)
     h = np.hstack([-geometry.unit_enu, np.ones((len(prns), 1))])
-    variances = wavelength_m ** 2 * doppler_variance_hz2(config.weighting, geometry.elevation, cn0_dbhz)
-    return snooping(lambda keep: _linear_fit(h[keep], y[keep], variances[keep], h[keep], [p for p, k in zip(prns, keep) if k]),
-                    list(prns), 4, config)
+    variances = wavelength_m**2 * doppler_variance_hz2(config.weighting, geometry.elevation, cn0_dbhz)
+    return snooping(
+        lambda keep: _linear_fit(h[keep], y[keep], variances[keep], h[keep], [p for p, k in zip(prns, keep) if k]),
+        list(prns),
+        4,
+        config,
+    )
 
 
-def solve_differential_velocity(unit_enu: np.ndarray, prns: list[int], differential_doppler_hz: np.ndarray,
-                                elevation_rad: np.ndarray, cn0_dbhz: np.ndarray, config: SolverConfig = SolverConfig(),
-                                wavelength_m: float = GPS_L1_WAVELENGTH_M) -> Fit:
+def solve_differential_velocity(
+    unit_enu: np.ndarray,
+    prns: list[int],
+    differential_doppler_hz: np.ndarray,
+    elevation_rad: np.ndarray,
+    cn0_dbhz: np.ndarray,
+    config: SolverConfig = SolverConfig(),
+    wavelength_m: float = GPS_L1_WAVELENGTH_M,
+) -> Fit:
     """Rover velocity (E, N, U, m/s) from reference-rover differential Doppler f_rr = f_rov - f_ref (Hz)
     with a static reference: V = (H^T Q^-1 H)^-1 H^T Q^-1 lambda f_rr, H = U (thesis Equations 4-14 to
     4-17); no clock term. ``unit_enu`` are receiver->satellite unit vectors (k x 3)."""
     h = np.asarray(unit_enu, dtype=float)
     y = wavelength_m * np.asarray(differential_doppler_hz, dtype=float)
-    variances = wavelength_m ** 2 * doppler_variance_hz2(config.weighting, elevation_rad, cn0_dbhz)
-    return snooping(lambda keep: _linear_fit(h[keep], y[keep], variances[keep], h[keep], [p for p, k in zip(prns, keep) if k]),
-                    list(prns), 3, config)
+    variances = wavelength_m**2 * doppler_variance_hz2(config.weighting, elevation_rad, cn0_dbhz)
+    return snooping(
+        lambda keep: _linear_fit(h[keep], y[keep], variances[keep], h[keep], [p for p, k in zip(prns, keep) if k]),
+        list(prns),
+        3,
+        config,
+    )

@@ -12,8 +12,8 @@ sample at which a C/A code epoch begins.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -111,8 +111,9 @@ class AcquisitionResult:
         return record
 
 
-def predicted_cross_correlation(strong: AcquisitionResult, weak: AcquisitionResult, fs_hz: float,
-                                coherent_ms: int) -> float:
+def predicted_cross_correlation(
+    strong: AcquisitionResult, weak: AcquisitionResult, fs_hz: float, coherent_ms: int
+) -> float:
     """Normalized correlation |ρ| of the strong satellite's signal (its code at its delay and Doppler)
     with the weak PRN's replica at the weak peak's delay and Doppler, over one coherent window."""
     from indoorgnss import _core
@@ -260,6 +261,4 @@ def acquire_source(
             f"but the recording has {max(available, 0) * 1e3:.1f} ms left"
         )
     samples = source.read(start_s, min(available, settings.duration_s + 2.0 / source.fs_hz))
-    return acquire(
-        samples, source.fs_hz, source.if_hz, prns, settings, windows=windows, keep_surface=keep_surface
-    )
+    return acquire(samples, source.fs_hz, source.if_hz, prns, settings, windows=windows, keep_surface=keep_surface)

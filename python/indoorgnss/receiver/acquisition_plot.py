@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import os
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -46,8 +46,9 @@ def plot_acquisition(
     code_grid, doppler_grid = np.meshgrid(chips, strongest.doppler_bins_hz)
     surface_axes.remove()
     surface_axes = figure.add_subplot(1, 2, 2, projection="3d")
-    surface_axes.plot_surface(code_grid, doppler_grid, pooled, cmap="viridis", linewidth=0, antialiased=False,
-                              rstride=1, cstride=1)
+    surface_axes.plot_surface(
+        code_grid, doppler_grid, pooled, cmap="viridis", linewidth=0, antialiased=False, rstride=1, cstride=1
+    )
     surface_axes.set_xlabel("code delay (chips)")
     surface_axes.set_ylabel("Doppler (Hz)")
     surface_axes.set_zlabel("power / median")

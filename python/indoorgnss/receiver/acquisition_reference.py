@@ -34,7 +34,7 @@ The search, for each PRN (or assisted window):
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 

@@ -59,9 +59,18 @@ class BlockConfig:
 
     def __post_init__(self) -> None:
         checks = [
-            (0.02 - 1e-9 <= self.coherent_s <= 0.5 + 1e-9, f"coherent_s must be 20 to 500 ms, not {self.coherent_s * 1e3:g} ms"),
-            (self.doppler_span_hz >= 0 and self.doppler_step_hz > 0, "doppler_span_hz must be ≥ 0 and doppler_step_hz > 0"),
-            (0 <= self.code_span_chips < 1 and self.code_step_chips > 0, "code_span_chips must be in [0, 1) and code_step_chips > 0"),
+            (
+                0.02 - 1e-9 <= self.coherent_s <= 0.5 + 1e-9,
+                f"coherent_s must be 20 to 500 ms, not {self.coherent_s * 1e3:g} ms",
+            ),
+            (
+                self.doppler_span_hz >= 0 and self.doppler_step_hz > 0,
+                "doppler_span_hz must be ≥ 0 and doppler_step_hz > 0",
+            ),
+            (
+                0 <= self.code_span_chips < 1 and self.code_step_chips > 0,
+                "code_span_chips must be in [0, 1) and code_step_chips > 0",
+            ),
             (self.rate_hz > 0, f"rate_hz must be positive, not {self.rate_hz}"),
             (0 < self.false_alarm_probability < 1, "false_alarm_probability must be in (0, 1)"),
             (self.noise_window_s > 0 and self.chunk_s > 0, "noise_window_s and chunk_s must be positive"),
@@ -85,7 +94,7 @@ class BlockConfig:
         if self.doppler_span_hz == 0:
             return int(round(self.coherent_s * 1e3))
         # sinc²(x) ≈ 1 − (πx)²/3 ≥ 10^(−0.005) for x = span·T_sub.
-        limit = math.sqrt(3 * (1 - 10 ** -0.005)) / math.pi / self.doppler_span_hz
+        limit = math.sqrt(3 * (1 - 10**-0.005)) / math.pi / self.doppler_span_hz
         return max(1, min(int(limit * 1e3), int(round(self.coherent_s * 1e3))))
 
     def threshold(self) -> float:
@@ -106,9 +115,17 @@ class BlockConfig:
         return u
 
 
-def grid_false_alarm_threshold(coherent_s: float, doppler_span_hz: float, doppler_step_hz: float, code_span_chips: float,
-                               code_step_chips: float, subblock_periods: int, false_alarm_probability: float,
-                               trials: int = 4000, seed: int = 20261213) -> float:
+def grid_false_alarm_threshold(
+    coherent_s: float,
+    doppler_span_hz: float,
+    doppler_step_hz: float,
+    code_span_chips: float,
+    code_step_chips: float,
+    subblock_periods: int,
+    false_alarm_probability: float,
+    trials: int = 4000,
+    seed: int = 20261213,
+) -> float:
     """The level u that the maximum of a noise-only grid, E/(N·σ²), exceeds with the given probability, by
     Monte Carlo: `trials` noise blocks through the same search (white per-period noise with the comb's code
     covariance 1 − |Δτ| chips); the tail of the maximum's distribution is fitted by the Euler-characteristic
@@ -127,11 +144,19 @@ def grid_false_alarm_threshold(coherent_s: float, doppler_span_hz: float, dopple
     maxima = []
     for start in range(0, trials, batch):
         count = min(batch, trials - start)
-        white = (rng.standard_normal((count * periods, n_code)) + 1j * rng.standard_normal((count * periods, n_code))) / math.sqrt(2)
+        white = (
+            rng.standard_normal((count * periods, n_code)) + 1j * rng.standard_normal((count * periods, n_code))
+        ) / math.sqrt(2)
         values = (white @ factor.T).astype(np.complex64)
-        grids = _core.block_search(values, np.ones(count * periods, np.complex64), np.tile(times, count),
-                                   (np.arange(count) * periods).astype(np.uint64), np.full(count, periods, np.uint64),
-                                   dopplers, int(subblock_periods))
+        grids = _core.block_search(
+            values,
+            np.ones(count * periods, np.complex64),
+            np.tile(times, count),
+            (np.arange(count) * periods).astype(np.uint64),
+            np.full(count, periods, np.uint64),
+            dopplers,
+            int(subblock_periods),
+        )
         maxima.append(grids.reshape(count, -1).max(axis=1) / periods)
     maxima = np.sort(np.concatenate(maxima))
     exceed = 1.0 - np.arange(1, len(maxima) + 1) / len(maxima)
@@ -139,7 +164,10 @@ def grid_false_alarm_threshold(coherent_s: float, doppler_span_hz: float, dopple
     u, prob = maxima[tail], exceed[tail]
     design = np.column_stack([np.ones_like(u), np.sqrt(u), u]) * np.exp(-u)[:, None]
     coefficients, *_ = np.linalg.lstsq(design / prob[:, None], np.ones_like(prob), rcond=None)
-    model = lambda level: math.exp(-level) * (coefficients[0] + coefficients[1] * math.sqrt(level) + coefficients[2] * level)
+
+    def model(level: float) -> float:
+        return math.exp(-level) * (coefficients[0] + coefficients[1] * math.sqrt(level) + coefficients[2] * level)
+
     low, high = float(u[0]), float(u[-1]) + 40.0
     for _ in range(100):  # the model decreases in u over the tail: bisection
         middle = 0.5 * (low + high)
@@ -186,13 +214,23 @@ def replica_from_tracking(frame: pd.DataFrame, fs_hz: float, if_hz: float) -> Re
         end_sample=int(epoch[-1]),
         reference_cn0_dbhz=np.nan_to_num(nxt["cn0_dbhz"].to_numpy(), nan=0.0),
         reference_locked=nxt["state"].to_numpy() != STATE_LOST,
-        phase_error_cycles=np.where(nxt["state_name"].to_numpy() == "pll", nxt["phase_error_cycles"].to_numpy(), np.nan),
+        phase_error_cycles=np.where(
+            nxt["state_name"].to_numpy() == "pll", nxt["phase_error_cycles"].to_numpy(), np.nan
+        ),
         if_hz=if_hz,
     )
 
 
-def replica_open_loop(prn: int, doppler_hz: float, code_delay_chips: float, fs_hz: float, if_hz: float,
-                      sample_count: int, cn0_dbhz: float = 99.0, segment_s: float = 0.02) -> Replica:
+def replica_open_loop(
+    prn: int,
+    doppler_hz: float,
+    code_delay_chips: float,
+    fs_hz: float,
+    if_hz: float,
+    sample_count: int,
+    cn0_dbhz: float = 99.0,
+    segment_s: float = 0.02,
+) -> Replica:
     """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
     reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
     rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / L1_FREQUENCY_HZ)
@@ -214,11 +252,17 @@ def replica_open_loop(prn: int, doppler_hz: float, code_delay_chips: float, fs_h
     starts = np.array(starts, dtype=np.uint64)
     n = len(starts)
     return Replica(
-        prn=prn, start_sample=starts, code_phase_chips=np.array(phases), code_rate_cps=np.full(n, rate),
+        prn=prn,
+        start_sample=starts,
+        code_phase_chips=np.array(phases),
+        code_rate_cps=np.full(n, rate),
         carrier_cycles=np.mod(starts.astype(np.float64) * (if_hz + doppler_hz) / fs_hz, 1.0),
-        carrier_freq_hz=np.full(n, if_hz + doppler_hz), end_sample=int(sample_count),
-        reference_cn0_dbhz=np.full(n, cn0_dbhz), reference_locked=np.ones(n, bool),
-        phase_error_cycles=np.full(n, np.nan), if_hz=if_hz,
+        carrier_freq_hz=np.full(n, if_hz + doppler_hz),
+        end_sample=int(sample_count),
+        reference_cn0_dbhz=np.full(n, cn0_dbhz),
+        reference_locked=np.ones(n, bool),
+        phase_error_cycles=np.full(n, np.nan),
+        if_hz=if_hz,
     )
 
 
@@ -235,12 +279,20 @@ class PeriodTable:
     """Index of the replica segment of each period."""
 
 
-def correlate_segments(buffers, first_sample: int, replica: Replica, first_segment: int, stop_segment: int,
-                       fs_hz: float, config: BlockConfig) -> list[PeriodTable]:
+def correlate_segments(
+    buffers,
+    first_sample: int,
+    replica: Replica,
+    first_segment: int,
+    stop_segment: int,
+    fs_hz: float,
+    config: BlockConfig,
+) -> list[PeriodTable]:
     """Correlate streams on one clock (`buffers`: complex64 samples from stream index `first_sample`) with
     segments first_segment..stop_segment of `replica`; one PeriodTable per stream."""
-    return correlate_jobs(buffers, first_sample, [(replica, first_segment, stop_segment, list(range(len(buffers))))],
-                          fs_hz, config)[0]
+    return correlate_jobs(
+        buffers, first_sample, [(replica, first_segment, stop_segment, list(range(len(buffers))))], fs_hz, config
+    )[0]
 
 
 def correlate_jobs(buffers, first_sample: int, jobs, fs_hz: float, config: BlockConfig) -> list[list[PeriodTable]]:
@@ -250,9 +302,22 @@ def correlate_jobs(buffers, first_sample: int, jobs, fs_hz: float, config: Block
     arguments = []
     for replica, i, j, streams in jobs:
         end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
-        arguments.append((replica.prn, replica.start_sample[i:j], replica.code_phase_chips[i:j], replica.code_rate_cps[i:j],
-                          replica.carrier_cycles[i:j], replica.carrier_freq_hz[i:j], end, list(streams), float(replica.if_hz)))
-    outs = _core.block_correlate_jobs(list(buffers), first_sample, fs_hz, arguments, config.code_span_chips, config.code_step_chips)
+        arguments.append(
+            (
+                replica.prn,
+                replica.start_sample[i:j],
+                replica.code_phase_chips[i:j],
+                replica.code_rate_cps[i:j],
+                replica.carrier_cycles[i:j],
+                replica.carrier_freq_hz[i:j],
+                end,
+                list(streams),
+                float(replica.if_hz),
+            )
+        )
+    outs = _core.block_correlate_jobs(
+        list(buffers), first_sample, fs_hz, arguments, config.code_span_chips, config.code_step_chips
+    )
     tables = []
     for (replica, i, j, _), job in zip(jobs, outs):
         starts = replica.start_sample[i:j].astype(np.int64)
@@ -275,7 +340,9 @@ def correlate_streams(reads, replica: Replica, fs_hz: float, config: BlockConfig
         while j < len(starts) and ends[j] - starts[i] <= chunk:
             j += 1
         first, last = int(starts[i]), int(ends[j - 1])
-        parts.append(correlate_segments([read(first, last - first) for read in reads], first, replica, i, j, fs_hz, config))
+        parts.append(
+            correlate_segments([read(first, last - first) for read in reads], first, replica, i, j, fs_hz, config)
+        )
         if progress is not None:
             progress(last)
         i = j
@@ -290,9 +357,11 @@ def _prefix_sums(x) -> np.ndarray:
 
 def concatenate_tables(parts: list[PeriodTable]) -> PeriodTable:
     """The periods of consecutive PeriodTables as one."""
-    return PeriodTable(*(np.concatenate([getattr(p, name) for p in parts]) for name in
-                         ("epoch_sample", "samples", "values", "noise")), parts[0].offsets_chips,
-                       np.concatenate([p.segment for p in parts]))
+    return PeriodTable(
+        *(np.concatenate([getattr(p, name) for p in parts]) for name in ("epoch_sample", "samples", "values", "noise")),
+        parts[0].offsets_chips,
+        np.concatenate([p.segment for p in parts]),
+    )
 
 
 def table_from_core(out: dict, segment: np.ndarray) -> PeriodTable:
@@ -305,8 +374,14 @@ def correlate_stream(read, replica: Replica, fs_hz: float, config: BlockConfig, 
     return correlate_streams([read], replica, fs_hz, config, progress)[0]
 
 
-def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig, from_start: bool = False,
-                origin_s: float | None = None, centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
+def block_spans(
+    mid_times_s: np.ndarray,
+    usable: np.ndarray,
+    config: BlockConfig,
+    from_start: bool = False,
+    origin_s: float | None = None,
+    centres_between: tuple[float, float] | None = None,
+) -> pd.DataFrame:
     """Blocks centred on multiples of 1/rate_hz (the observation epochs of the standard receiver), or, with
     `from_start`, every 1/rate_hz from `origin_s` (default: the first period's start plus T_c/2; for
     recordings shorter than an epoch): the periods whose mid time lies within ±T_c/2 of the centre, kept
@@ -316,8 +391,14 @@ def block_spans(mid_times_s: np.ndarray, usable: np.ndarray, config: BlockConfig
     return pd.DataFrame({"time_s": time_s, "first_period": first, "periods": periods})
 
 
-def _block_span_arrays(mid_times_s, usable, config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
-                       centres_between: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _block_span_arrays(
+    mid_times_s,
+    usable,
+    config: BlockConfig,
+    from_start: bool = False,
+    origin_s: float | None = None,
+    centres_between: tuple[float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`block_spans` as three arrays: centre times (s), first periods and period counts."""
     if mid_times_s.size == 0:
         return np.zeros(0), np.zeros(0, np.int64), np.zeros(0, np.int64)
@@ -329,7 +410,10 @@ def _block_span_arrays(mid_times_s, usable, config: BlockConfig, from_start: boo
         k1 = math.floor((mid_times_s[-1] + 0.5e-3 + 1e-6 - half - origin) * rate)
         centres = origin + np.arange(k0, k1 + 1) / rate
     else:
-        centres = np.arange(math.ceil((mid_times_s[0] + half) * rate), math.floor((mid_times_s[-1] - half) * rate + 1e-6) + 1) / rate
+        centres = (
+            np.arange(math.ceil((mid_times_s[0] + half) * rate), math.floor((mid_times_s[-1] - half) * rate + 1e-6) + 1)
+            / rate
+        )
     if centres_between is not None:
         low, high = centres_between
         centres = centres[(centres > low + 1e-9) & (centres <= high + 1e-9)]
@@ -341,12 +425,21 @@ def _block_span_arrays(mid_times_s, usable, config: BlockConfig, from_start: boo
     return centres[keep], first[keep].astype(np.int64), (stop[keep] - first[keep]).astype(np.int64)
 
 
-def estimate_blocks(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
-                    config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
-                    centres_between: tuple[float, float] | None = None) -> pd.DataFrame:
+def estimate_blocks(
+    rover: PeriodTable,
+    reference: PeriodTable,
+    replica: Replica,
+    fs_hz: float,
+    config: BlockConfig,
+    from_start: bool = False,
+    origin_s: float | None = None,
+    centres_between: tuple[float, float] | None = None,
+) -> pd.DataFrame:
     """One row per block of the rover's differential estimates (see `BLOCK_COLUMNS`; the blocks are placed
     as `block_spans` places them)."""
-    return blocks_frame([estimate_block_columns(rover, reference, replica, fs_hz, config, from_start, origin_s, centres_between)])
+    return blocks_frame(
+        [estimate_block_columns(rover, reference, replica, fs_hz, config, from_start, origin_s, centres_between)]
+    )
 
 
 def blocks_frame(parts: list[dict[str, np.ndarray]]) -> pd.DataFrame:
@@ -357,9 +450,16 @@ def blocks_frame(parts: list[dict[str, np.ndarray]]) -> pd.DataFrame:
     return pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS})
 
 
-def estimate_block_columns(rover: PeriodTable, reference: PeriodTable, replica: Replica, fs_hz: float,
-                           config: BlockConfig, from_start: bool = False, origin_s: float | None = None,
-                           centres_between: tuple[float, float] | None = None) -> dict[str, np.ndarray] | None:
+def estimate_block_columns(
+    rover: PeriodTable,
+    reference: PeriodTable,
+    replica: Replica,
+    fs_hz: float,
+    config: BlockConfig,
+    from_start: bool = False,
+    origin_s: float | None = None,
+    centres_between: tuple[float, float] | None = None,
+) -> dict[str, np.ndarray] | None:
     """`estimate_blocks` as columns (one array per name of `BLOCK_COLUMNS`), or None without blocks."""
     if not np.array_equal(rover.epoch_sample, reference.epoch_sample):
         raise ConfigurationError(f"PRN {replica.prn}: the two streams' periods differ (not one replica?)")
@@ -368,15 +468,26 @@ def estimate_block_columns(rover: PeriodTable, reference: PeriodTable, replica: 
     prompt = reference.values[:, centre]
     magnitude = np.abs(prompt)
     seg = rover.segment
-    usable = (magnitude > 0) & replica.reference_locked[seg] & (replica.reference_cn0_dbhz[seg] >= config.min_reference_cn0_dbhz)
+    usable = (
+        (magnitude > 0)
+        & replica.reference_locked[seg]
+        & (replica.reference_cn0_dbhz[seg] >= config.min_reference_cn0_dbhz)
+    )
     wipe = np.where(magnitude > 0, np.conj(prompt) / np.where(magnitude > 0, magnitude, 1), 0).astype(np.complex64)
     centres, first, count = _block_span_arrays(mid, usable, config, from_start, origin_s, centres_between)
     if centres.size == 0:
         return None
     dopplers = config.doppler_offsets_hz
     offsets = rover.offsets_chips
-    grids = _core.block_search(np.ascontiguousarray(rover.values), wipe, mid, first.astype(np.uint64), count.astype(np.uint64),
-                               dopplers, config.subblock_periods)
+    grids = _core.block_search(
+        np.ascontiguousarray(rover.values),
+        wipe,
+        mid,
+        first.astype(np.uint64),
+        count.astype(np.uint64),
+        dopplers,
+        config.subblock_periods,
+    )
     stop = first + count
     blocks = np.arange(len(centres))
     # The grid maxima, refined (Rust `find_peak` on each grid), and the parabola's peak value along each axis.
@@ -415,8 +526,15 @@ def estimate_block_columns(rover: PeriodTable, reference: PeriodTable, replica: 
         ref_cn0 = np.where(ref_signal > 0, 10 * np.log10(ref_signal / (ref_sigma2 * period_s)), np.nan)
     # The reference's delay relative to its NCO: the maximum of its coherent code profile (the Rust search
     # at zero Doppler offset: the energy of the block's coherent sum at each code offset).
-    profiles = _core.block_search(np.ascontiguousarray(reference.values), wipe, mid, first.astype(np.uint64),
-                                  count.astype(np.uint64), np.zeros(1), config.subblock_periods)
+    profiles = _core.block_search(
+        np.ascontiguousarray(reference.values),
+        wipe,
+        mid,
+        first.astype(np.uint64),
+        count.astype(np.uint64),
+        np.zeros(1),
+        config.subblock_periods,
+    )
     _, r, _, _, r_frac, _ = _core.block_find_peaks(profiles)
     rover_offset = offsets[c] + c_frac * config.code_step_chips
     reference_offset = offsets[r.astype(np.int64)] + r_frac * config.code_step_chips
@@ -424,13 +542,22 @@ def estimate_block_columns(rover: PeriodTable, reference: PeriodTable, replica: 
     reference_doppler = reference_block_doppler(replica, seg, mid, first, stop)
     differential_code = rover_offset - reference_offset
     columns = {
-        "prn": np.full(len(centres), replica.prn, dtype=np.int64), "receiver_time_s": centres, "periods": count,
-        "differential_doppler_hz": differential_doppler, "differential_code_chips": differential_code,
+        "prn": np.full(len(centres), replica.prn, dtype=np.int64),
+        "receiver_time_s": centres,
+        "periods": count,
+        "differential_doppler_hz": differential_doppler,
+        "differential_code_chips": differential_code,
         "differential_code_m": differential_code * CHIP_M,
         "doppler_hz": differential_doppler + reference_doppler,  # Equation 4-12
-        "reference_doppler_hz": reference_doppler, "cn0_dbhz": cn0, "reference_cn0_dbhz": ref_cn0,
-        "detected": statistic > threshold, "detection_statistic": statistic, "threshold": np.full(len(centres), threshold),
-        "rover_code_offset_chips": rover_offset, "reference_code_offset_chips": reference_offset, "peak_on_edge": on_edge,
+        "reference_doppler_hz": reference_doppler,
+        "cn0_dbhz": cn0,
+        "reference_cn0_dbhz": ref_cn0,
+        "detected": statistic > threshold,
+        "detection_statistic": statistic,
+        "threshold": np.full(len(centres), threshold),
+        "rover_code_offset_chips": rover_offset,
+        "reference_code_offset_chips": reference_offset,
+        "peak_on_edge": on_edge,
         "cross_correlation_prn": np.zeros(len(centres), dtype=np.int64),
     }
     return {name: columns[name] for name in BLOCK_COLUMNS}
@@ -485,10 +612,25 @@ def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.Data
     return out
 
 
-BLOCK_COLUMNS = ["prn", "receiver_time_s", "periods", "differential_doppler_hz", "differential_code_chips",
-                 "differential_code_m", "doppler_hz", "reference_doppler_hz", "cn0_dbhz", "reference_cn0_dbhz",
-                 "detected", "detection_statistic", "threshold", "rover_code_offset_chips",
-                 "reference_code_offset_chips", "peak_on_edge", "cross_correlation_prn"]
+BLOCK_COLUMNS = [
+    "prn",
+    "receiver_time_s",
+    "periods",
+    "differential_doppler_hz",
+    "differential_code_chips",
+    "differential_code_m",
+    "doppler_hz",
+    "reference_doppler_hz",
+    "cn0_dbhz",
+    "reference_cn0_dbhz",
+    "detected",
+    "detection_statistic",
+    "threshold",
+    "rover_code_offset_chips",
+    "reference_code_offset_chips",
+    "peak_on_edge",
+    "cross_correlation_prn",
+]
 """Columns of `estimate_blocks`: per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
 rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both C/N0 (the
 rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
@@ -499,8 +641,9 @@ rover offset); cross_correlation_prn is 0 or the satellite whose C/A cross-corre
 (`flag_cross_correlation`)."""
 
 
-def reference_block_doppler(replica: Replica, segments: np.ndarray, mid_times_s: np.ndarray, first: np.ndarray,
-                            stop: np.ndarray) -> np.ndarray:
+def reference_block_doppler(
+    replica: Replica, segments: np.ndarray, mid_times_s: np.ndarray, first: np.ndarray, stop: np.ndarray
+) -> np.ndarray:
     """The reference's Doppler over each block (periods first..stop): the mean NCO frequency, plus, where
     every period of the block is in the PLL state and the block spans at least three loop updates, the
     least-squares slope of the PLL's phase error over the block's periods (the NCO lags the true phase by

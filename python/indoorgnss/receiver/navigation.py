@@ -63,13 +63,13 @@ def find_subframes(signed_bits: np.ndarray, first_index: int = 0) -> list[Subfra
     last = len(logic) - BITS_PER_SUBFRAME
     position = 0
     while position <= last:
-        head = logic[position:position + 8]
+        head = logic[position : position + 8]
         upright = np.array_equal(head, PREAMBLE_BITS)
         if not (upright or np.array_equal(head, 1 - PREAMBLE_BITS)):
             position += 1
             continue
-        bits = logic[position:position + BITS_PER_SUBFRAME]
-        previous = logic[position - 2:position] if position >= 2 else np.zeros(2, dtype=np.int8)
+        bits = logic[position : position + BITS_PER_SUBFRAME]
+        previous = logic[position - 2 : position] if position >= 2 else np.zeros(2, dtype=np.int8)
         if not upright:
             bits, previous = 1 - bits, 1 - previous
         words = bits_to_words(bits)
@@ -105,8 +105,11 @@ class NavigationDecoder:
         if first_index is not None and first_index != self._first_index + len(self._bits):
             self._bits, self._first_index = np.zeros(0, dtype=np.float32), first_index
         self._bits = np.concatenate([self._bits, signed_bits])
-        new = [s for s in find_subframes(self._bits, self._first_index)
-               if not self.subframes or s.first_bit > self.subframes[-1].first_bit]
+        new = [
+            s
+            for s in find_subframes(self._bits, self._first_index)
+            if not self.subframes or s.first_bit > self.subframes[-1].first_bit
+        ]
         for subframe in new:
             self.subframes.append(subframe)
             ephemeris = self.assembler.add(self.prn, list(subframe.data_words), self.receiver_week)

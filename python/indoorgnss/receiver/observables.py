@@ -85,11 +85,15 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
     timed = {prn: (t, tracks[prn]) for prn, (t, sync) in synchronized.items() if sync is not None}
     epochs = observation_epochs({prn: t for prn, (t, _) in timed.items()}, rate_hz)
     if not timed or epochs.size == 0:
-        return pd.DataFrame(columns=["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles",
-                                     "cn0_dbhz", "lock"])
+        return pd.DataFrame(
+            columns=["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock"]
+        )
     # The receiver clock: the first epoch's latest transmit time plus the nominal flight time.
-    latest = max(np.interp(epochs[0], t["time_s"], t["transmit_tow_s"]) for t, _ in timed.values()
-                 if t["time_s"].iloc[0] <= epochs[0] <= t["time_s"].iloc[-1])
+    latest = max(
+        np.interp(epochs[0], t["time_s"], t["transmit_tow_s"])
+        for t, _ in timed.values()
+        if t["time_s"].iloc[0] <= epochs[0] <= t["time_s"].iloc[-1]
+    )
     clock_offset = latest + INITIAL_FLIGHT_TIME_S - epochs[0]
     rows = []
     for prn, (t, frame) in timed.items():
@@ -107,10 +111,20 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
         # Locked at an epoch when every integration since the previous epoch was in the PLL state.
         index = np.searchsorted(times, at, side="right") - 1
         previous = np.searchsorted(times, at - 1.0 / rate_hz, side="right") - 1
-        locked = np.array([in_pll[max(p, 0):i + 1].all() for p, i in zip(previous, index)])
-        rows.append(pd.DataFrame({
-            "gps_week": gps_week, "tow_s": np.round(clock_offset + at, 9), "prn": prn,
-            "pseudorange_m": SPEED_OF_LIGHT_MPS * (clock_offset + at - transmit), "doppler_hz": doppler,
-            "carrier_cycles": carrier, "cn0_dbhz": cn0, "lock": locked, "receiver_time_s": at,
-        }))
+        locked = np.array([in_pll[max(p, 0) : i + 1].all() for p, i in zip(previous, index)])
+        rows.append(
+            pd.DataFrame(
+                {
+                    "gps_week": gps_week,
+                    "tow_s": np.round(clock_offset + at, 9),
+                    "prn": prn,
+                    "pseudorange_m": SPEED_OF_LIGHT_MPS * (clock_offset + at - transmit),
+                    "doppler_hz": doppler,
+                    "carrier_cycles": carrier,
+                    "cn0_dbhz": cn0,
+                    "lock": locked,
+                    "receiver_time_s": at,
+                }
+            )
+        )
     return pd.concat(rows, ignore_index=True).sort_values(["tow_s", "prn"], kind="stable").reset_index(drop=True)

@@ -74,11 +74,14 @@ def run_receiver(
     if navigation is None or not navigation.ephemerides:
         decoded = decode_navigation(tracks, receiver_week if receiver_week is not None else current_gps_week())
         if not decoded:
-            raise InputFileError(f"{getattr(source, 'path', 'samples')}: no ephemeris: give a navigation file "
-                                 "(--nav), or track at least 30 s so that subframes 1-3 are received")
+            raise InputFileError(
+                f"{getattr(source, 'path', 'samples')}: no ephemeris: give a navigation file "
+                "(--nav), or track at least 30 s so that subframes 1-3 are received"
+            )
         navigation = NavigationData(list(decoded.values()), None)
     week = receiver_week if receiver_week is not None else max(e.week for e in navigation.ephemerides)
     table = observables(tracks, week, observation_rate_hz)
     pvt = solve_table(table, navigation, solver, velocity=True) if not table.empty else pd.DataFrame()
-    return ReceiverRun(found, tracks, navigation, table, pvt,
-                       sorted({e.prn for e in navigation.ephemerides} & set(tracks)))
+    return ReceiverRun(
+        found, tracks, navigation, table, pvt, sorted({e.prn for e in navigation.ephemerides} & set(tracks))
+    )

@@ -12,19 +12,48 @@ import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
-from indoorgnss.receiver.block_processing import (BLOCK_COLUMNS, CHIP_M, BlockConfig, PeriodTable, Replica,
-                                                  blocks_frame, concatenate_tables, correlate_jobs, estimate_block_columns,
-                                                  flag_cross_correlation, replica_from_tracking, replica_open_loop)
+from indoorgnss.receiver.block_processing import (
+    BLOCK_COLUMNS,
+    CHIP_M,
+    BlockConfig,
+    PeriodTable,
+    Replica,
+    blocks_frame,
+    concatenate_tables,
+    correlate_jobs,
+    estimate_block_columns,
+    flag_cross_correlation,
+    replica_from_tracking,
+    replica_open_loop,
+)
 from indoorgnss.receiver.pipeline import ReceiverRun, run_receiver
 
 OPEN_LOOP_BELOW_S = 1.0
 """Recordings shorter than this are too short for tracking to pull in: the reference's acquisition
 gives an open-loop replica instead."""
 
-ROVER_COLUMNS = ["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock",
-                 "receiver_time_s", "differential_doppler_hz", "differential_code_chips", "differential_code_m",
-                 "reference_doppler_hz", "reference_cn0_dbhz", "detected", "detection_statistic", "threshold",
-                 "cross_correlation_prn", "elevation_deg", "azimuth_deg"]
+ROVER_COLUMNS = [
+    "gps_week",
+    "tow_s",
+    "prn",
+    "pseudorange_m",
+    "doppler_hz",
+    "carrier_cycles",
+    "cn0_dbhz",
+    "lock",
+    "receiver_time_s",
+    "differential_doppler_hz",
+    "differential_code_chips",
+    "differential_code_m",
+    "reference_doppler_hz",
+    "reference_cn0_dbhz",
+    "detected",
+    "detection_statistic",
+    "threshold",
+    "cross_correlation_prn",
+    "elevation_deg",
+    "azimuth_deg",
+]
 """The rover observation table: the DESIGN.md observation columns (rover's absolute values; carrier phase is
 not estimated, NaN; lock = detected) plus the differential estimates of `BLOCK_COLUMNS`."""
 
@@ -46,8 +75,10 @@ class ReferenceRoverRun:
 def check_streams(reference, rover) -> None:
     """Both streams must share the sampling rate (one clock)."""
     if abs(reference.fs_hz - rover.fs_hz) > 1e-6 * reference.fs_hz:
-        raise ConfigurationError(f"the reference ({reference.fs_hz:g} Hz) and rover ({rover.fs_hz:g} Hz) streams have "
-                                 "different sampling rates: they must come from front ends on one clock")
+        raise ConfigurationError(
+            f"the reference ({reference.fs_hz:g} Hz) and rover ({rover.fs_hz:g} Hz) streams have "
+            "different sampling rates: they must come from front ends on one clock"
+        )
 
 
 def shift_replica_if(replica: Replica, if_hz: float, fs_hz: float) -> Replica:
@@ -57,12 +88,17 @@ def shift_replica_if(replica: Replica, if_hz: float, fs_hz: float) -> Replica:
         return replica
     from dataclasses import replace
 
-    return replace(replica, carrier_freq_hz=replica.carrier_freq_hz + delta, if_hz=if_hz,
-                   carrier_cycles=np.mod(replica.carrier_cycles + replica.start_sample.astype(np.float64) * delta / fs_hz, 1.0))
+    return replace(
+        replica,
+        carrier_freq_hz=replica.carrier_freq_hz + delta,
+        if_hz=if_hz,
+        carrier_cycles=np.mod(replica.carrier_cycles + replica.start_sample.astype(np.float64) * delta / fs_hz, 1.0),
+    )
 
 
-def rover_observations(blocks: pd.DataFrame, reference_observations: pd.DataFrame | None,
-                       replicas: dict[int, Replica], fs_hz: float) -> pd.DataFrame:
+def rover_observations(
+    blocks: pd.DataFrame, reference_observations: pd.DataFrame | None, replicas: dict[int, Replica], fs_hz: float
+) -> pd.DataFrame:
     """The rover observation table from the block estimates and the reference's observations: pseudorange
     = the reference's (at the block's receiver time) plus the rover's code offset from the replica."""
     if blocks.empty:
@@ -147,15 +183,27 @@ def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bo
     mid = (rover.epoch_sample + 0.5 * rover.samples) / fs
     if sat.origin_s is None:
         sat.origin_s = mid[0] - 0.5e-3 + half
-    blocks = estimate_block_columns(rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high))
+    blocks = estimate_block_columns(
+        rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high)
+    )
     if not final:
         sat.done_until_s = high
         keep = mid >= high - reach
         first = int(np.argmax(keep)) if keep.any() else len(mid)
-        sat.reference = [PeriodTable(*(getattr(reference, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
-                                     reference.offsets_chips, reference.segment[first:])]
-        sat.rover = [PeriodTable(*(getattr(rover, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
-                                 rover.offsets_chips, rover.segment[first:])]
+        sat.reference = [
+            PeriodTable(
+                *(getattr(reference, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                reference.offsets_chips,
+                reference.segment[first:],
+            )
+        ]
+        sat.rover = [
+            PeriodTable(
+                *(getattr(rover, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                rover.offsets_chips,
+                rover.segment[first:],
+            )
+        ]
     return blocks
 
 
@@ -169,8 +217,14 @@ def _read_window(reference_source, rover_source, first: int, count: int) -> tupl
     return tuple(np.ascontiguousarray(source.read_samples(first, count), dtype=np.complex64) for source in sources)
 
 
-def process_rover(reference_source, rover_source, replicas: dict[int, Replica], config: BlockConfig,
-                  progress=None, from_start: bool = False) -> pd.DataFrame:
+def process_rover(
+    reference_source,
+    rover_source,
+    replicas: dict[int, Replica],
+    config: BlockConfig,
+    progress=None,
+    from_start: bool = False,
+) -> pd.DataFrame:
     """Block-process the rover for every replica: `BLOCK_COLUMNS` rows (blocks placed as `block_spans`
     places them). Both streams are read once, `config.chunk_s` at a time, for all satellites; each
     satellite keeps only the periods its next blocks need (memory bounded by T_c and the noise window).
@@ -205,9 +259,17 @@ def process_rover(reference_source, rover_source, replicas: dict[int, Replica], 
     return flag_cross_correlation(blocks, config)
 
 
-def run_reference_rover(reference_source, rover_source, *, config: BlockConfig = BlockConfig(), navigation=None,
-                        duration_s: float | None = None, open_loop: bool | None = None, receiver_options: dict | None = None,
-                        progress=None) -> ReferenceRoverRun:
+def run_reference_rover(
+    reference_source,
+    rover_source,
+    *,
+    config: BlockConfig = BlockConfig(),
+    navigation=None,
+    duration_s: float | None = None,
+    open_loop: bool | None = None,
+    receiver_options: dict | None = None,
+    progress=None,
+) -> ReferenceRoverRun:
     """Track the reference with the standard receiver (or, for recordings shorter than OPEN_LOOP_BELOW_S or
     when `open_loop`, acquire it and follow the acquisition open loop), then block-process the rover for
     every satellite the reference tracks. `progress(stage, done, total)` reports "reference" (s) and
@@ -222,18 +284,37 @@ def run_reference_rover(reference_source, rover_source, *, config: BlockConfig =
     reference_run = None
     if open_loop:
         coherent = max(1, min(10, int(count / fs * 1e3) // 4))
-        settings = AcquisitionSettings(coherent_ms=coherent, noncoherent=max(1, min(4, int(count / fs * 1e3) // coherent)))
+        settings = AcquisitionSettings(
+            coherent_ms=coherent, noncoherent=max(1, min(4, int(count / fs * 1e3) // coherent))
+        )
         found = [r for r in acquire_source(reference_source, range(1, 33), settings) if r.detected]
-        replicas = {r.prn: replica_open_loop(r.prn, r.doppler_hz, r.code_phase_chips, fs, reference_source.if_hz, count,
-                                             r.cn0_dbhz) for r in found}
+        replicas = {
+            r.prn: replica_open_loop(
+                r.prn, r.doppler_hz, r.code_phase_chips, fs, reference_source.if_hz, count, r.cn0_dbhz
+            )
+            for r in found
+        }
     else:
         options = dict(receiver_options or {})
-        reference_run = run_receiver(reference_source, navigation=navigation, duration_s=count / fs,
-                                     progress=(lambda done, total: progress("reference", done, total)) if progress else None,
-                                     **options)
-        replicas = {prn: replica_from_tracking(frame, fs, reference_source.if_hz)
-                    for prn, frame in reference_run.tracks.items() if len(frame) >= 2}
-    blocks = process_rover(reference_source, rover_source, replicas, config,
-                           (lambda done, total: progress("rover", done, total)) if progress else None, from_start=open_loop)
+        reference_run = run_receiver(
+            reference_source,
+            navigation=navigation,
+            duration_s=count / fs,
+            progress=(lambda done, total: progress("reference", done, total)) if progress else None,
+            **options,
+        )
+        replicas = {
+            prn: replica_from_tracking(frame, fs, reference_source.if_hz)
+            for prn, frame in reference_run.tracks.items()
+            if len(frame) >= 2
+        }
+    blocks = process_rover(
+        reference_source,
+        rover_source,
+        replicas,
+        config,
+        (lambda done, total: progress("rover", done, total)) if progress else None,
+        from_start=open_loop,
+    )
     observations = rover_observations(blocks, reference_run.observations if reference_run else None, replicas, fs)
     return ReferenceRoverRun(reference_run, replicas, blocks, observations, open_loop)

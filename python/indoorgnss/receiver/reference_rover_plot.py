@@ -24,7 +24,9 @@ def plot_reference_rover(blocks: pd.DataFrame, path: str | os.PathLike, title: s
     detected = blocks["detected"].to_numpy(dtype=bool)
     axes[0].plot(t, blocks["reference_doppler_hz"], ".-", ms=3, lw=1.0, color="tab:gray", label="reference")
     axes[0].plot(t[detected], blocks["doppler_hz"][detected], ".", ms=3, color="tab:blue", label="rover (detected)")
-    axes[0].plot(t[~detected], blocks["doppler_hz"][~detected], ".", ms=3, color="tab:red", label="rover (not detected)")
+    axes[0].plot(
+        t[~detected], blocks["doppler_hz"][~detected], ".", ms=3, color="tab:red", label="rover (not detected)"
+    )
     axes[0].set_ylabel("Doppler (Hz)")
     axes[1].plot(t[detected], blocks["differential_doppler_hz"][detected], ".", ms=3, color="tab:blue")
     axes[1].plot(t[~detected], blocks["differential_doppler_hz"][~detected], ".", ms=3, color="tab:red")

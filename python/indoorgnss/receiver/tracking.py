@@ -14,9 +14,10 @@ at which a C/A code epoch begins.
 
 from __future__ import annotations
 
+import functools
 from collections import deque
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -93,15 +94,22 @@ class TrackingConfig:
         return asdict(self)
 
 
-def new_channel(prn: int, fs_hz: float, if_hz: float, doppler_hz: float, code_phase_chips: float,
-                config: TrackingConfig = TrackingConfig()):
+def new_channel(
+    prn: int,
+    fs_hz: float,
+    if_hz: float,
+    doppler_hz: float,
+    code_phase_chips: float,
+    config: TrackingConfig = TrackingConfig(),
+):
     """A Rust tracking channel for `prn` started from an acquisition's Doppler and code delay (relative to
     the first sample fed to it)."""
     from indoorgnss import _core
 
     try:
-        return _core.TrackingChannel(int(prn), float(fs_hz), float(if_hz), float(doppler_hz),
-                                     float(code_phase_chips), config.to_core())
+        return _core.TrackingChannel(
+            int(prn), float(fs_hz), float(if_hz), float(doppler_hz), float(code_phase_chips), config.to_core()
+        )
     except (ValueError, KeyError) as error:
         raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
 
@@ -117,7 +125,9 @@ def records_to_frame(prn: int, columns: Sequence[dict], fs_hz: float):
     frame = pd.DataFrame(data)
     frame.insert(0, "prn", prn)
     # Receiver time of the code epoch that ended each integration, s (fractional sample).
-    frame.insert(1, "time_s", (frame["epoch_sample"] - frame["code_phase_chips"] * fs_hz / frame["code_rate_cps"]) / fs_hz)
+    frame.insert(
+        1, "time_s", (frame["epoch_sample"] - frame["code_phase_chips"] * fs_hz / frame["code_rate_cps"]) / fs_hz
+    )
     frame["state_name"] = frame["state"].map(STATE_NAMES)
     return frame
 
@@ -131,12 +141,19 @@ def _reader(source_or_samples, start_sample: int, fs_hz: float):
         raise ConfigurationError(f"samples must be one-dimensional, not of shape {samples.shape}")
     if not np.iscomplexobj(samples):
         samples = samples.astype(np.complex64)
-    return (lambda first, count: np.ascontiguousarray(samples[first:first + count], dtype=np.complex64)), samples.size
+    return (lambda first, count: np.ascontiguousarray(samples[first : first + count], dtype=np.complex64)), samples.size
 
 
-def _reacquisition_window(prn: int, anchor, sample: int, fs_hz: float, doppler_halfwidth_hz: float,
-                          code_halfwidth_chips: float, doppler_growth_hz_per_s: float,
-                          max_doppler_halfwidth_hz: float):
+def _reacquisition_window(
+    prn: int,
+    anchor,
+    sample: int,
+    fs_hz: float,
+    doppler_halfwidth_hz: float,
+    code_halfwidth_chips: float,
+    doppler_growth_hz_per_s: float,
+    max_doppler_halfwidth_hz: float,
+):
     """The assisted-search window at stream sample `sample` of a channel last locked at `anchor` =
     (sample, code phase in chips, Doppler in Hz): the code extrapolated at the carrier-aided rate of
     that Doppler, the window widened with the outage (see `track`)."""
@@ -146,8 +163,9 @@ def _reacquisition_window(prn: int, anchor, sample: int, fs_hz: float, doppler_h
     rate = CA_CHIP_RATE_CPS * (1.0 + doppler / L1_FREQUENCY_HZ)
     outage_s = max(0.0, (sample - at) / fs_hz)
     delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH))
-    doppler_hw = min(max(doppler_halfwidth_hz, max_doppler_halfwidth_hz),
-                     doppler_halfwidth_hz + doppler_growth_hz_per_s * outage_s)
+    doppler_hw = min(
+        max(doppler_halfwidth_hz, max_doppler_halfwidth_hz), doppler_halfwidth_hz + doppler_growth_hz_per_s * outage_s
+    )
     code_hw = code_halfwidth_chips + doppler_hw * outage_s * CHIPS_PER_DOPPLER_CYCLE
     if code_hw >= CA_CODE_LENGTH / 2:
         return AssistWindow(prn, doppler, doppler_hw, None, 0.0)
@@ -194,7 +212,7 @@ def track(
     cost per second stays that of the base window however many channels are lost. `progress(done_s,
     total_s)` is called after every block.
     """
-    from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
+    from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 
     if hasattr(source_or_samples, "read_samples"):
         fs_hz = source_or_samples.fs_hz if fs_hz is None else fs_hz
@@ -214,13 +232,14 @@ def track(
     anchors = {}
     lag_blocks = max(1, int(np.ceil(reacquire_lock_lag_s / block_s)))
     for r in acquisition_results:
-        get = (lambda k, d=None: r.get(k, d)) if isinstance(r, dict) else (lambda k, d=None: getattr(r, k, d))
+        get = r.get if isinstance(r, dict) else functools.partial(getattr, r)
         if not get("detected", True):
             continue
         prn = int(get("prn"))
         channels[prn] = new_channel(prn, fs_hz, if_hz, get("doppler_hz"), get("code_phase_chips"), config)
-        anchors[prn] = deque([(start_sample, -float(get("code_phase_chips")), float(get("doppler_hz")))],
-                             maxlen=lag_blocks + 1)
+        anchors[prn] = deque(
+            [(start_sample, -float(get("code_phase_chips")), float(get("doppler_hz")))], maxlen=lag_blocks + 1
+        )
     outputs = {prn: [] for prn in channels}
     last_attempt = {prn: -np.inf for prn in channels}
     search = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=reacquire_doppler_halfwidth_hz)
@@ -228,11 +247,22 @@ def track(
     for first in range(start_sample, stop, step):
         block = read(first, min(step, stop - first))
         for prn, channel in channels.items():
-            if (reacquire and channel.state == STATE_LOST and block.size >= search.duration_s * fs_hz
-                    and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s):
+            if (
+                reacquire
+                and channel.state == STATE_LOST
+                and block.size >= search.duration_s * fs_hz
+                and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s
+            ):
                 window = _reacquisition_window(
-                    prn, anchors[prn][0], first, fs_hz, reacquire_doppler_halfwidth_hz, reacquire_code_halfwidth_chips,
-                    reacquire_doppler_growth_hz_per_s, reacquire_max_doppler_halfwidth_hz)
+                    prn,
+                    anchors[prn][0],
+                    first,
+                    fs_hz,
+                    reacquire_doppler_halfwidth_hz,
+                    reacquire_code_halfwidth_chips,
+                    reacquire_doppler_growth_hz_per_s,
+                    reacquire_max_doppler_halfwidth_hz,
+                )
                 interval = reacquire_interval_s * window.doppler_halfwidth_hz / reacquire_doppler_halfwidth_hz
                 if (first - last_attempt[prn]) / fs_hz >= interval:
                     last_attempt[prn] = first
@@ -247,8 +277,9 @@ def track(
             locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)
             if locked.size:
                 i = locked[-1]
-                anchors[prn].append((int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]),
-                                     float(out["doppler_hz"][i])))
+                anchors[prn].append(
+                    (int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]), float(out["doppler_hz"][i]))
+                )
         if progress is not None:
             progress((first + block.size - start_sample) / fs_hz, (stop - start_sample) / fs_hz)
     return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
-from typing import Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -48,7 +47,7 @@ class OpenSkyCn0Model(BaseModel):
     minimum_elevation_deg: float = Field(0.0, description="elevations below this are evaluated at it, deg")
 
 
-def open_sky_cn0_dbhz(elevation_deg, model: Optional[OpenSkyCn0Model] = None):
+def open_sky_cn0_dbhz(elevation_deg, model: OpenSkyCn0Model | None = None):
     """Open-sky C/N0 (dB-Hz) at ``elevation_deg`` (scalar or array) under ``model`` (default fit)."""
     model = model or OpenSkyCn0Model()
     el = np.radians(np.clip(np.asarray(elevation_deg, dtype=float), model.minimum_elevation_deg, 90.0))
@@ -80,19 +79,37 @@ class Environment(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     name: str = Field("outdoor", description="name of the environment")
     insertion_loss_db: float = Field(0.0, ge=0.0, description="mean insertion loss over satellites, dB")
-    insertion_loss_spread_db: float = Field(0.0, ge=0.0, description="standard deviation of the insertion loss between satellites, dB")
+    insertion_loss_spread_db: float = Field(
+        0.0, ge=0.0, description="standard deviation of the insertion loss between satellites, dB"
+    )
     rician_k_db: float = Field(25.0, description="Rician K-factor, LOS over scattered power, dB")
     scatterer_count: int = Field(8, ge=1, description="number of scattered plane waves (count)")
-    satellite_cluster_fraction: float = Field(0.3, ge=0.0, le=1.0, description="fraction of scatterers near the satellite's direction (fraction)")
+    satellite_cluster_fraction: float = Field(
+        0.3, ge=0.0, le=1.0, description="fraction of scatterers near the satellite's direction (fraction)"
+    )
     satellite_cluster_spread_deg: float = Field(20.0, ge=0.0, description="angular spread of that cluster, deg")
-    horizon_elevation_spread_deg: float = Field(15.0, ge=0.0, description="elevation spread of the horizon scatterers, deg")
-    blocked_probability: float = Field(0.0, ge=0.0, le=1.0, description="probability that a satellite's direct path is blocked (probability)")
+    horizon_elevation_spread_deg: float = Field(
+        15.0, ge=0.0, description="elevation spread of the horizon scatterers, deg"
+    )
+    blocked_probability: float = Field(
+        0.0, ge=0.0, le=1.0, description="probability that a satellite's direct path is blocked (probability)"
+    )
     blocked_extra_loss_db: float = Field(15.0, ge=0.0, description="extra loss of a blocked direct path, dB")
-    nlos_probability: float = Field(0.0, ge=0.0, le=1.0, description="probability that an unblocked satellite has a secondary path (probability)")
-    nlos_excess_delay_m: tuple[float, float] = Field((2.0, 15.0), description="range (min, max) of the secondary path's excess delay, m")
-    nlos_relative_power_db: float = Field(-6.0, description="mean power of the secondary path relative to the unblocked direct path, dB")
-    nlos_scatterer_count: int = Field(8, ge=1, description="number of plane waves of the secondary path's field (count)")
-    nlos_cluster_spread_deg: float = Field(15.0, ge=0.0, description="angular spread of the secondary path's waves, deg")
+    nlos_probability: float = Field(
+        0.0, ge=0.0, le=1.0, description="probability that an unblocked satellite has a secondary path (probability)"
+    )
+    nlos_excess_delay_m: tuple[float, float] = Field(
+        (2.0, 15.0), description="range (min, max) of the secondary path's excess delay, m"
+    )
+    nlos_relative_power_db: float = Field(
+        -6.0, description="mean power of the secondary path relative to the unblocked direct path, dB"
+    )
+    nlos_scatterer_count: int = Field(
+        8, ge=1, description="number of plane waves of the secondary path's field (count)"
+    )
+    nlos_cluster_spread_deg: float = Field(
+        15.0, ge=0.0, description="angular spread of the secondary path's waves, deg"
+    )
 
 
 ENVIRONMENTS: dict[str, Environment] = {
@@ -105,21 +122,45 @@ ENVIRONMENTS: dict[str, Environment] = {
     # for the averaging). Light construction keeps a dominant direct path: K = 6 dB. Reflections
     # (appliances, walls) are short: 2-15 m excess delay; blocked direct paths are rare.
     "residential": Environment(
-        name="residential", insertion_loss_db=7.0, insertion_loss_spread_db=1.0, rician_k_db=6.0, scatterer_count=24,
-        blocked_probability=0.05, nlos_probability=0.3, nlos_excess_delay_m=(2.0, 15.0), nlos_relative_power_db=-6.0),
+        name="residential",
+        insertion_loss_db=7.0,
+        insertion_loss_spread_db=1.0,
+        rician_k_db=6.0,
+        scatterer_count=24,
+        blocked_probability=0.05,
+        nlos_probability=0.3,
+        nlos_excess_delay_m=(2.0, 15.0),
+        nlos_relative_power_db=-6.0,
+    ),
     # Basement of that house: Table 5.9, 15.3 dB mean difference (the thesis quotes 16), standard
     # deviation 0.9 dB; signals enter through the floor above and basement windows, so the direct path
     # is weaker relative to the scattered field (K = 3 dB) and more often blocked.
     "basement": Environment(
-        name="basement", insertion_loss_db=16.0, insertion_loss_spread_db=1.5, rician_k_db=3.0, scatterer_count=32,
-        blocked_probability=0.15, nlos_probability=0.5, nlos_excess_delay_m=(3.0, 25.0), nlos_relative_power_db=-4.0),
+        name="basement",
+        insertion_loss_db=16.0,
+        insertion_loss_spread_db=1.5,
+        rician_k_db=3.0,
+        scatterer_count=32,
+        blocked_probability=0.15,
+        nlos_probability=0.5,
+        nlos_excess_delay_m=(3.0, 25.0),
+        nlos_relative_power_db=-4.0,
+    ),
     # Concrete office building with metal-coated windows (the thesis' NavLab, Section 4.3.1): about
     # 25 dB insertion loss (Figure 4-4); a harsh multipath environment, near-Rayleigh (K = 0 dB), wide
     # spread between satellites (some come through windows), many blocked direct paths and long
     # reflections (5-60 m) off neighbouring structures.
     "concrete": Environment(
-        name="concrete", insertion_loss_db=25.0, insertion_loss_spread_db=3.0, rician_k_db=0.0, scatterer_count=48,
-        blocked_probability=0.3, nlos_probability=0.7, nlos_excess_delay_m=(5.0, 60.0), nlos_relative_power_db=-3.0),
+        name="concrete",
+        insertion_loss_db=25.0,
+        insertion_loss_spread_db=3.0,
+        rician_k_db=0.0,
+        scatterer_count=48,
+        blocked_probability=0.3,
+        nlos_probability=0.7,
+        nlos_excess_delay_m=(5.0, 60.0),
+        nlos_relative_power_db=-3.0,
+    ),
 }
 
 
@@ -141,8 +182,8 @@ def _field(position_enu_m, directions, amplitudes, phases, reference_direction, 
     rel = (directions - reference_direction).T * k  # (3, N)
     out = np.empty(len(r), dtype=complex)
     for start in range(0, len(r), chunk):
-        block = r[start:start + chunk] @ rel + phases
-        out[start:start + chunk] = np.exp(1j * block) @ amplitudes
+        block = r[start : start + chunk] @ rel + phases
+        out[start : start + chunk] = np.exp(1j * block) @ amplitudes
     return out
 
 
@@ -161,7 +202,7 @@ class SatelliteChannel:
 
     environment: str
     prn: int
-    antenna_id: Union[int, str]
+    antenna_id: int | str
     insertion_loss_db: float
     rician_k: float
     satellite_direction_enu: np.ndarray
@@ -170,7 +211,7 @@ class SatelliteChannel:
     scatterer_phases_rad: np.ndarray
     blocked: bool
     blocked_gain: float
-    nlos_excess_delay_m: Optional[float]
+    nlos_excess_delay_m: float | None
     nlos_amplitude: float
     nlos_directions_enu: np.ndarray
     nlos_amplitudes: np.ndarray
@@ -187,8 +228,13 @@ class SatelliteChannel:
 
     def diffuse_field(self, position_enu_m) -> np.ndarray:
         """The scattered part alone, sum a_i exp(j(...)), unit mean power (n,)."""
-        return _field(position_enu_m, self.scatterer_directions_enu, self.scatterer_amplitudes, self.scatterer_phases_rad,
-                      self.satellite_direction_enu)
+        return _field(
+            position_enu_m,
+            self.scatterer_directions_enu,
+            self.scatterer_amplitudes,
+            self.scatterer_phases_rad,
+            self.satellite_direction_enu,
+        )
 
     def direct_gain(self, position_enu_m) -> np.ndarray:
         """Complex gain (n,) of the direct signal at antenna positions (n, 3) ENU m:
@@ -198,14 +244,19 @@ class SatelliteChannel:
         diffuse = np.sqrt(1.0 / (k + 1.0)) if np.isfinite(k) else 0.0
         return self.blocked_gain * (los + diffuse * self.diffuse_field(position_enu_m))
 
-    def nlos_gain(self, position_enu_m) -> Optional[np.ndarray]:
+    def nlos_gain(self, position_enu_m) -> np.ndarray | None:
         """Complex gain (n,) of the secondary path relative to the unblocked direct path (its carrier
         phase offset is inside the random phases: delay only the code and data by nlos_excess_delay_m),
         or None when the satellite has no secondary path."""
         if self.nlos_excess_delay_m is None:
             return None
-        return self.nlos_amplitude * _field(position_enu_m, self.nlos_directions_enu, self.nlos_amplitudes, self.nlos_phases_rad,
-                                            self.satellite_direction_enu)
+        return self.nlos_amplitude * _field(
+            position_enu_m,
+            self.nlos_directions_enu,
+            self.nlos_amplitudes,
+            self.nlos_phases_rad,
+            self.satellite_direction_enu,
+        )
 
     def direct_cn0_dbhz(self, open_sky_cn0_dbhz, position_enu_m) -> np.ndarray:
         """C/N0 (dB-Hz) of the direct signal at the positions: open sky - insertion loss + 20 log10 |gain|."""
@@ -230,8 +281,14 @@ def _amplitudes(rng, count):
     return np.sqrt(power / power.sum())
 
 
-def make_channel(environment: Union[Environment, str], prn: int, azimuth_deg: float, elevation_deg: float, seed: int = 0,
-                 antenna_id: Union[int, str] = 1) -> SatelliteChannel:
+def make_channel(
+    environment: Environment | str,
+    prn: int,
+    azimuth_deg: float,
+    elevation_deg: float,
+    seed: int = 0,
+    antenna_id: int | str = 1,
+) -> SatelliteChannel:
     """Draw the channel of satellite ``prn`` (at azimuth/elevation, deg) for one antenna in ``environment``
     (an ``Environment`` or a key of ``ENVIRONMENTS``). Deterministic for its arguments: the same
     (environment name, prn, seed, antenna_id) give the same draws; azimuth and elevation only orient them."""
@@ -244,8 +301,10 @@ def make_channel(environment: Union[Environment, str], prn: int, azimuth_deg: fl
     n = env.scatterer_count
     near_sat = rng.random(n) < env.satellite_cluster_fraction
     around_sat = _cluster(rng, n, sat_az, sat_el, np.radians(env.satellite_cluster_spread_deg))
-    horizon = unit_vector_enu(rng.uniform(0, 2 * np.pi, n),
-                              np.clip(np.radians(env.horizon_elevation_spread_deg) * rng.standard_normal(n), -np.pi / 2, np.pi / 2))
+    horizon = unit_vector_enu(
+        rng.uniform(0, 2 * np.pi, n),
+        np.clip(np.radians(env.horizon_elevation_spread_deg) * rng.standard_normal(n), -np.pi / 2, np.pi / 2),
+    )
     directions = np.where(near_sat[:, None], around_sat, horizon)
     amplitudes = _amplitudes(rng, n)
     phases = rng.uniform(0, 2 * np.pi, n)
@@ -261,12 +320,23 @@ def make_channel(environment: Union[Environment, str], prn: int, azimuth_deg: fl
     nlos_phases = rng.uniform(0, 2 * np.pi, m)
     k = 10 ** (env.rician_k_db / 10)
     return SatelliteChannel(
-        environment=env.name, prn=int(prn), antenna_id=antenna_id, insertion_loss_db=float(loss), rician_k=float(k),
-        satellite_direction_enu=u_s, scatterer_directions_enu=directions, scatterer_amplitudes=amplitudes,
-        scatterer_phases_rad=phases, blocked=blocked,
+        environment=env.name,
+        prn=int(prn),
+        antenna_id=antenna_id,
+        insertion_loss_db=float(loss),
+        rician_k=float(k),
+        satellite_direction_enu=u_s,
+        scatterer_directions_enu=directions,
+        scatterer_amplitudes=amplitudes,
+        scatterer_phases_rad=phases,
+        blocked=blocked,
         blocked_gain=float(10 ** (-env.blocked_extra_loss_db / 20)) if blocked else 1.0,
-        nlos_excess_delay_m=delay if has_nlos else None, nlos_amplitude=float(10 ** (env.nlos_relative_power_db / 20)),
-        nlos_directions_enu=nlos_dirs, nlos_amplitudes=nlos_amps, nlos_phases_rad=nlos_phases)
+        nlos_excess_delay_m=delay if has_nlos else None,
+        nlos_amplitude=float(10 ** (env.nlos_relative_power_db / 20)),
+        nlos_directions_enu=nlos_dirs,
+        nlos_amplitudes=nlos_amps,
+        nlos_phases_rad=nlos_phases,
+    )
 
 
 # --------------------------------------------------------------------------------------------------

@@ -44,12 +44,30 @@ if TYPE_CHECKING:  # pragma: no cover
 
 # SPS PS 2008 Table 3.2-1: (slot, RAAN deg, argument of latitude deg) at the defined epoch.
 NOMINAL_SLOTS: tuple[tuple[str, float, float], ...] = (
-    ("A1", 272.847, 268.126), ("A2", 272.847, 161.786), ("A3", 272.847, 11.676), ("A4", 272.847, 41.806),
-    ("B1", 332.847, 80.956), ("B2", 332.847, 173.336), ("B3", 332.847, 309.976), ("B4", 332.847, 204.376),
-    ("C1", 32.847, 111.876), ("C2", 32.847, 11.796), ("C3", 32.847, 339.666), ("C4", 32.847, 241.556),
-    ("D1", 92.847, 135.226), ("D2", 92.847, 265.446), ("D3", 92.847, 35.156), ("D4", 92.847, 167.356),
-    ("E1", 152.847, 197.046), ("E2", 152.847, 302.596), ("E3", 152.847, 66.066), ("E4", 152.847, 333.686),
-    ("F1", 212.847, 238.886), ("F2", 212.847, 345.226), ("F3", 212.847, 105.206), ("F4", 212.847, 135.346),
+    ("A1", 272.847, 268.126),
+    ("A2", 272.847, 161.786),
+    ("A3", 272.847, 11.676),
+    ("A4", 272.847, 41.806),
+    ("B1", 332.847, 80.956),
+    ("B2", 332.847, 173.336),
+    ("B3", 332.847, 309.976),
+    ("B4", 332.847, 204.376),
+    ("C1", 32.847, 111.876),
+    ("C2", 32.847, 11.796),
+    ("C3", 32.847, 339.666),
+    ("C4", 32.847, 241.556),
+    ("D1", 92.847, 135.226),
+    ("D2", 92.847, 265.446),
+    ("D3", 92.847, 35.156),
+    ("D4", 92.847, 167.356),
+    ("E1", 152.847, 197.046),
+    ("E2", 152.847, 302.596),
+    ("E3", 152.847, 66.066),
+    ("E4", 152.847, 333.686),
+    ("F1", 212.847, 238.886),
+    ("F2", 212.847, 345.226),
+    ("F3", 212.847, 105.206),
+    ("F4", 212.847, 135.346),
 )
 """The 24 baseline slots; the PRN of slot k (0-based, in this order) is k + 1."""
 
@@ -69,8 +87,11 @@ EARTH_J2 = 1.08262668e-3
 """WGS-84 second zonal harmonic, for the nodal regression rate."""
 
 NOMINAL_NODE_RATE_RADPS = (
-    -1.5 * math.sqrt(GM_EARTH_M3PS2 / NOMINAL_SEMI_MAJOR_AXIS_M ** 3) * EARTH_J2
-    * (WGS84_A_M / NOMINAL_SEMI_MAJOR_AXIS_M) ** 2 * math.cos(math.radians(NOMINAL_INCLINATION_DEG))
+    -1.5
+    * math.sqrt(GM_EARTH_M3PS2 / NOMINAL_SEMI_MAJOR_AXIS_M**3)
+    * EARTH_J2
+    * (WGS84_A_M / NOMINAL_SEMI_MAJOR_AXIS_M) ** 2
+    * math.cos(math.radians(NOMINAL_INCLINATION_DEG))
 )
 """Secular J2 regression of the node, rad/s (about -7.83e-9, i.e. -0.039 deg/day)."""
 
@@ -97,7 +118,7 @@ def nominal_constellation(gps_week: int, tow_s: float) -> list[GpsEphemeris]:
     toe_s = math.floor(tow_s / 16.0) * 16.0
     elapsed_s = gps_seconds(gps_week, toe_s) - _nominal_epoch_gps_s()
     a = NOMINAL_SEMI_MAJOR_AXIS_M
-    n_kepler = math.sqrt(GM_EARTH_M3PS2 / a ** 3)
+    n_kepler = math.sqrt(GM_EARTH_M3PS2 / a**3)
     delta_n = NOMINAL_MEAN_MOTION_RADPS - n_kepler
     # Angles advance by rate * elapsed; reduce the products modulo 2 pi (elapsed is ~1e9 s).
     node_advance = math.fmod((NOMINAL_NODE_RATE_RADPS - EARTH_ROTATION_RATE_RADPS) * elapsed_s, 2 * math.pi)
@@ -109,15 +130,39 @@ def nominal_constellation(gps_week: int, tow_s: float) -> list[GpsEphemeris]:
         arg_lat = math.radians(arg_lat_deg) + latitude_advance
         # orbits.py: Earth-fixed node at toe = omega0 - omega_e * toe  =>  omega0 = node + omega_e * toe.
         omega0 = _wrap_pi(node_longitude + EARTH_ROTATION_RATE_RADPS * toe_s)
-        records.append(GpsEphemeris(
-            prn=index + 1, week=gps_week, toe_s=toe_s, toc_week=gps_week, toc_s=toe_s,
-            af0_s=0.0, af1_sps=0.0, af2_sps2=0.0, iode=iode, iodc=iode,
-            crs_m=0.0, crc_m=0.0, cus_rad=0.0, cuc_rad=0.0, cis_rad=0.0, cic_rad=0.0,
-            delta_n_radps=delta_n, m0_rad=_wrap_pi(arg_lat), e=0.0, sqrt_a_sqrtm=math.sqrt(a),
-            omega0_rad=omega0, i0_rad=math.radians(NOMINAL_INCLINATION_DEG), omega_rad=0.0,
-            omega_dot_radps=NOMINAL_NODE_RATE_RADPS, idot_radps=0.0, tgd_s=0.0, health=0,
-            ura_m=NOMINAL_URA_M, fit_interval_h=4.0,
-        ))
+        records.append(
+            GpsEphemeris(
+                prn=index + 1,
+                week=gps_week,
+                toe_s=toe_s,
+                toc_week=gps_week,
+                toc_s=toe_s,
+                af0_s=0.0,
+                af1_sps=0.0,
+                af2_sps2=0.0,
+                iode=iode,
+                iodc=iode,
+                crs_m=0.0,
+                crc_m=0.0,
+                cus_rad=0.0,
+                cuc_rad=0.0,
+                cis_rad=0.0,
+                cic_rad=0.0,
+                delta_n_radps=delta_n,
+                m0_rad=_wrap_pi(arg_lat),
+                e=0.0,
+                sqrt_a_sqrtm=math.sqrt(a),
+                omega0_rad=omega0,
+                i0_rad=math.radians(NOMINAL_INCLINATION_DEG),
+                omega_rad=0.0,
+                omega_dot_radps=NOMINAL_NODE_RATE_RADPS,
+                idot_radps=0.0,
+                tgd_s=0.0,
+                health=0,
+                ura_m=NOMINAL_URA_M,
+                fit_interval_h=4.0,
+            )
+        )
     return records
 
 
@@ -149,8 +194,9 @@ def _serving(ephemerides: list[GpsEphemeris], gps_week: int, tow_s: float) -> di
     return serving
 
 
-def visible_satellites(ephemerides: list[GpsEphemeris], receiver_ecef_m, gps_week: int, tow_s: float,
-                       mask_deg: float) -> list[tuple[int, float, float]]:
+def visible_satellites(
+    ephemerides: list[GpsEphemeris], receiver_ecef_m, gps_week: int, tow_s: float, mask_deg: float
+) -> list[tuple[int, float, float]]:
     """(PRN, azimuth deg, elevation deg) of the satellites above ``mask_deg`` seen from a receiver (ECEF,
     m) at GPS time (week, seconds of week), in increasing PRN. Each PRN's serving healthy record
     (``gnss.ephemeris.select``) is used; the satellite is taken at its transmit time, in the ECEF frame of
@@ -170,7 +216,7 @@ MIN_USABLE_SATELLITES = 4
 """Satellites above the mask needed for a time to count as usable (a position fix)."""
 
 
-def load_ephemerides(scenario: "Scenario") -> tuple[list[GpsEphemeris], KlobucharCoefficients, int, float]:
+def load_ephemerides(scenario: Scenario) -> tuple[list[GpsEphemeris], KlobucharCoefficients, int, float]:
     """The ephemerides, ionosphere coefficients and start time (GPS week, seconds of week) of a scenario.
 
     With ``scenario.nav_file``: every GPS record of the RINEX navigation file (several per PRN; choose
@@ -209,7 +255,8 @@ def load_ephemerides(scenario: "Scenario") -> tuple[list[GpsEphemeris], Klobucha
             raise InputFileError(
                 f"{path}: start.gps_week = {week}, start.tow_s = {tow:g}: only {count} satellites with a "
                 f"covering record are above the {mask:g} deg mask at the site (need {MIN_USABLE_SATELLITES}); "
-                f"the file's toe span week {w0} {t0:g} s to week {w1} {t1:g} s")
+                f"the file's toe span week {w0} {t0:g} s to week {w1} {t1:g} s"
+            )
         return ephemerides, ionosphere, week, tow
     for seconds in sorted({gps_seconds(e.week, e.toe_s) for e in healthy}):
         week, tow = split_gps_seconds(seconds)
@@ -217,4 +264,5 @@ def load_ephemerides(scenario: "Scenario") -> tuple[list[GpsEphemeris], Klobucha
             return ephemerides, ionosphere, week, float(tow)
     raise InputFileError(
         f"{path}: at no toe of the file are {MIN_USABLE_SATELLITES} satellites above the {mask:g} deg mask "
-        f"at the site (lat {site.lat_deg:g} deg, lon {site.lon_deg:g} deg)")
+        f"at the site (lat {site.lat_deg:g} deg, lon {site.lon_deg:g} deg)"
+    )

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -147,12 +147,23 @@ class Trajectory:
         tow = start_tow_s + self.t_s
         week = gps_week + np.floor_divide(tow, 604800.0).astype("int64")
         att = np.degrees(self.attitude_rad)
-        return pd.DataFrame({
-            "gps_week": week, "tow_s": np.mod(tow, 604800.0), "lat_deg": lat, "lon_deg": lon, "height_m": hgt,
-            "ve_mps": self.velocity_enu_mps[:, 0], "vn_mps": self.velocity_enu_mps[:, 1], "vu_mps": self.velocity_enu_mps[:, 2],
-            "roll_deg": att[:, 0], "pitch_deg": att[:, 1], "yaw_deg": np.mod(att[:, 2], 360.0)})
+        return pd.DataFrame(
+            {
+                "gps_week": week,
+                "tow_s": np.mod(tow, 604800.0),
+                "lat_deg": lat,
+                "lon_deg": lon,
+                "height_m": hgt,
+                "ve_mps": self.velocity_enu_mps[:, 0],
+                "vn_mps": self.velocity_enu_mps[:, 1],
+                "vu_mps": self.velocity_enu_mps[:, 2],
+                "roll_deg": att[:, 0],
+                "pitch_deg": att[:, 1],
+                "yaw_deg": np.mod(att[:, 2], 360.0),
+            }
+        )
 
-    def interpolate(self, t_s) -> "Trajectory":
+    def interpolate(self, t_s) -> Trajectory:
         """The trajectory at other times inside [t_s[0], t_s[-1]].
 
         Position by quintic Hermite interpolation of position, velocity and acceleration at the two
@@ -168,8 +179,14 @@ class Trajectory:
         if len(self.t_s) == 1:
             n = len(t)
             rep = lambda a: np.repeat(a[:1], n, axis=0)  # noqa: E731
-            return Trajectory(t, rep(self.position_enu_m), rep(self.velocity_enu_mps), rep(self.acceleration_enu_mps2),
-                              rep(self.attitude_rad), rep(self.angular_rate_body_radps))
+            return Trajectory(
+                t,
+                rep(self.position_enu_m),
+                rep(self.velocity_enu_mps),
+                rep(self.acceleration_enu_mps2),
+                rep(self.attitude_rad),
+                rep(self.angular_rate_body_radps),
+            )
         k = np.clip(np.searchsorted(self.t_s, t, side="right") - 1, 0, len(self.t_s) - 2)
         h = (self.t_s[k + 1] - self.t_s[k])[:, None]
         s = ((t - self.t_s[k])[:, None]) / h
@@ -178,7 +195,9 @@ class Trajectory:
         a0, a1 = self.acceleration_enu_mps2[k] * h**2, self.acceleration_enu_mps2[k + 1] * h**2
         pos, vel, acc = _quintic_hermite(s, p0, v0, a0, p1, v1, a1)
         euler_rates = euler_rates_from_body_rate(self.attitude_rad, self.angular_rate_body_radps)
-        att, datt = _cubic_hermite(s, self.attitude_rad[k], euler_rates[k] * h, self.attitude_rad[k + 1], euler_rates[k + 1] * h)
+        att, datt = _cubic_hermite(
+            s, self.attitude_rad[k], euler_rates[k] * h, self.attitude_rad[k + 1], euler_rates[k + 1] * h
+        )
         return Trajectory(t, pos, vel / h, acc / h**2, att, body_rate_from_euler_rates(att, datt / h))
 
 
@@ -226,7 +245,9 @@ class StaticMotion(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     kind: Literal["static"] = "static"
-    offset_enu_m: Vector3 = Field((0.0, 0.0, 0.0), description="position east, north, up of the antenna from the reference antenna, m")
+    offset_enu_m: Vector3 = Field(
+        (0.0, 0.0, 0.0), description="position east, north, up of the antenna from the reference antenna, m"
+    )
     yaw_deg: float = Field(0.0, description="azimuth of the body's forward axis, degrees clockwise from north")
 
 
@@ -244,9 +265,15 @@ class TurntableMotion(BaseModel):
     kind: Literal["turntable"] = "turntable"
     radius_m: float = Field(0.36, ge=0.0, description="radius of the antenna's circle, m (Table 4.1: 0.36 or 0.51)")
     rate_turns_per_min: float = Field(2.0, ge=0.0, description="rotation rate, turns per minute (Table 4.1: 1 to 15)")
-    center_enu_m: Vector3 = Field((0.0, 0.0, 0.0), description="turntable centre east, north, up from the reference antenna, m")
-    initial_angle_deg: float = Field(0.0, description="azimuth of the antenna seen from the centre at t = 0, degrees clockwise from north")
-    clockwise: bool = Field(False, description="True: turns clockwise seen from above (azimuth and yaw increase); False: counterclockwise")
+    center_enu_m: Vector3 = Field(
+        (0.0, 0.0, 0.0), description="turntable centre east, north, up from the reference antenna, m"
+    )
+    initial_angle_deg: float = Field(
+        0.0, description="azimuth of the antenna seen from the centre at t = 0, degrees clockwise from north"
+    )
+    clockwise: bool = Field(
+        False, description="True: turns clockwise seen from above (azimuth and yaw increase); False: counterclockwise"
+    )
 
 
 class Waypoint(BaseModel):
@@ -280,14 +307,22 @@ class PedestrianMotion(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     kind: Literal["pedestrian"] = "pedestrian"
-    start_enu_m: Vector3 = Field((0.0, 0.0, 0.0), description="start east, north, up from the reference antenna, m (before antenna_height_m)")
+    start_enu_m: Vector3 = Field(
+        (0.0, 0.0, 0.0), description="start east, north, up from the reference antenna, m (before antenna_height_m)"
+    )
     initial_pause_s: float = Field(10.0, ge=0.0, description="standing time at the start, s")
-    waypoints: list[Waypoint] = Field(default_factory=list, description="the path; empty: the walker stands at the start")
+    waypoints: list[Waypoint] = Field(
+        default_factory=list, description="the path; empty: the walker stands at the start"
+    )
     step_frequency_hz: float = Field(1.8, gt=0.0, description="steps per second while walking, Hz")
     sway_roll_deg: float = Field(2.0, ge=0.0, description="amplitude of the left-right roll sway, deg")
     sway_pitch_deg: float = Field(1.0, ge=0.0, description="amplitude of the pitch nodding, deg")
-    bob_amplitude_m: float = Field(0.0, ge=0.0, description="amplitude of the vertical bob at the step frequency, m (0.01-0.03 is realistic)")
-    antenna_height_m: float = Field(0.0, description="height of the antenna above the path points (start and waypoints), m")
+    bob_amplitude_m: float = Field(
+        0.0, ge=0.0, description="amplitude of the vertical bob at the step frequency, m (0.01-0.03 is realistic)"
+    )
+    antenna_height_m: float = Field(
+        0.0, description="height of the antenna above the path points (start and waypoints), m"
+    )
     smoothing_s: float = Field(3.0, gt=0.0, description="duration over which starts, stops and turns are smoothed, s")
 
 
@@ -298,10 +333,14 @@ class TrajectoryFileMotion(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     kind: Literal["file"] = "file"
-    path: Path = Field(Path("trajectory.csv"), description="CSV file of the trajectory (positions in degrees and metres)")
+    path: Path = Field(
+        Path("trajectory.csv"), description="CSV file of the trajectory (positions in degrees and metres)"
+    )
 
 
-MotionModel = Annotated[Union[StaticMotion, TurntableMotion, PedestrianMotion, TrajectoryFileMotion], Field(discriminator="kind")]
+MotionModel = Annotated[
+    StaticMotion | TurntableMotion | PedestrianMotion | TrajectoryFileMotion, Field(discriminator="kind")
+]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -317,7 +356,9 @@ def sample_times(duration_s: float, rate_hz: float) -> np.ndarray:
     return np.arange(n) / rate_hz
 
 
-def simulate_motion(model, duration_s: float, rate_hz: float = 100.0, origin_llh: Optional[tuple[float, float, float]] = None) -> Trajectory:
+def simulate_motion(
+    model, duration_s: float, rate_hz: float = 100.0, origin_llh: tuple[float, float, float] | None = None
+) -> Trajectory:
     """The truth trajectory of ``model`` from 0 to ``duration_s`` at ``rate_hz`` (n = floor(duration*rate)+1
     samples). ``origin_llh`` = (lat_deg, lon_deg, height_m) of the reference antenna, needed only by
     ``TrajectoryFileMotion``."""
@@ -462,8 +503,11 @@ def _pedestrian(model: PedestrianMotion, t: np.ndarray) -> Trajectory:
         sin, cos = np.sin(phase), np.cos(phase)
         pos[:, 2] += b * walking * sin
         vel[:, 2] += b * (walking_rate * sin + walking * cos * phase_rate)
-        acc[:, 2] += b * (walking_accel * sin + 2 * walking_rate * cos * phase_rate
-                          + walking * (-sin * phase_rate**2 + cos * phase_accel))
+        acc[:, 2] += b * (
+            walking_accel * sin
+            + 2 * walking_rate * cos * phase_rate
+            + walking * (-sin * phase_rate**2 + cos * phase_accel)
+        )
     att = np.stack([roll, pitch, yaw], axis=1)
     rates = np.stack([roll_rate, pitch_rate, yaw_rate], axis=1)
     return Trajectory(t, pos, vel, acc, att, body_rate_from_euler_rates(att, rates))
@@ -474,7 +518,9 @@ def llh_to_enu(lat_deg, lon_deg, height_m, origin_llh: tuple[float, float, float
     from indoorgnss.gnss.frames import ecef_to_enu_matrix, geodetic_to_ecef
 
     lat0, lon0, h0 = np.radians(origin_llh[0]), np.radians(origin_llh[1]), float(origin_llh[2])
-    ecef = geodetic_to_ecef(np.radians(np.asarray(lat_deg, float)), np.radians(np.asarray(lon_deg, float)), np.asarray(height_m, float))
+    ecef = geodetic_to_ecef(
+        np.radians(np.asarray(lat_deg, float)), np.radians(np.asarray(lon_deg, float)), np.asarray(height_m, float)
+    )
     origin = geodetic_to_ecef(lat0, lon0, h0)
     return (np.atleast_2d(ecef) - origin) @ ecef_to_enu_matrix(lat0, lon0).T
 
@@ -496,7 +542,9 @@ def _from_file(model: TrajectoryFileMotion, t: np.ndarray, origin_llh) -> Trajec
 
     path = Path(model.path)
     if origin_llh is None:
-        raise ConfigurationError(f"{path}: a trajectory file needs the site origin (origin_llh = lat_deg, lon_deg, height_m)")
+        raise ConfigurationError(
+            f"{path}: a trajectory file needs the site origin (origin_llh = lat_deg, lon_deg, height_m)"
+        )
     try:
         table = pd.read_csv(path, comment="#")
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
@@ -504,7 +552,9 @@ def _from_file(model: TrajectoryFileMotion, t: np.ndarray, origin_llh) -> Trajec
     required = ["gps_week", "tow_s", "lat_deg", "lon_deg", "height_m"]
     missing = [c for c in required if c not in table.columns]
     if missing:
-        raise InputFileError(f"{path}: lacks the trajectory column(s) {', '.join(missing)} (expected {', '.join(required)})")
+        raise InputFileError(
+            f"{path}: lacks the trajectory column(s) {', '.join(missing)} (expected {', '.join(required)})"
+        )
     try:
         time = table["gps_week"].to_numpy(float) * 604800.0 + table["tow_s"].to_numpy(float)
         lat, lon, hgt = (table[c].to_numpy(float) for c in ("lat_deg", "lon_deg", "height_m"))

@@ -48,7 +48,7 @@ class ClockErrors:
     drift_s_per_s: np.ndarray
 
 
-def random_walk_knots(n_knots: int, config: "OscillatorConfig", seed: int, step_s: float = DEFAULT_STEP_S) -> np.ndarray:
+def random_walk_knots(n_knots: int, config: OscillatorConfig, seed: int, step_s: float = DEFAULT_STEP_S) -> np.ndarray:
     """The frequency random walk w(t_k) (s/s) at knots k = 0 .. n_knots - 1, w(0) = 0. The first m knots
     are the same for any n_knots >= m."""
     rng = np.random.default_rng([int(seed), _STREAM])
@@ -57,7 +57,7 @@ def random_walk_knots(n_knots: int, config: "OscillatorConfig", seed: int, step_
     return np.concatenate([[0.0], np.cumsum(increments)])
 
 
-def clock_errors(t_s, config: "OscillatorConfig", seed: int, step_s: float = DEFAULT_STEP_S) -> ClockErrors:
+def clock_errors(t_s, config: OscillatorConfig, seed: int, step_s: float = DEFAULT_STEP_S) -> ClockErrors:
     """Clock bias and drift at times ``t_s`` (s since the scenario start, >= 0, any order) of the
     oscillator ``config`` with random-walk realization ``seed`` (see the module docstring)."""
     t = np.asarray(t_s, dtype=float)
@@ -75,7 +75,7 @@ def clock_errors(t_s, config: "OscillatorConfig", seed: int, step_s: float = DEF
     dt = t - k * step_s
     slope = (w[k + 1] - w[k]) / step_s
     walk = w[k] + slope * dt
-    walk_integral = w_integral[k] + w[k] * dt + 0.5 * slope * dt ** 2
+    walk_integral = w_integral[k] + w[k] * dt + 0.5 * slope * dt**2
     drift = offset + walk
     bias = config.initial_clock_bias_s + offset * t + walk_integral
     return ClockErrors(t_s=t, bias_s=bias, drift_s_per_s=drift)

@@ -26,8 +26,8 @@ antennas with one seed get independent noise. See docs/simulator-synthesis.md.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 

@@ -24,7 +24,7 @@ shortens them.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -58,8 +58,12 @@ WH_DURATION_S = 180.0
 
 def house_zones() -> list[EnvironmentZone]:
     """The house: its main floor ("residential") and basement ("basement")."""
-    footprint = dict(east_min_m=HOUSE_EAST_M[0], east_max_m=HOUSE_EAST_M[1],
-                     north_min_m=HOUSE_NORTH_M[0], north_max_m=HOUSE_NORTH_M[1])
+    footprint = dict(
+        east_min_m=HOUSE_EAST_M[0],
+        east_max_m=HOUSE_EAST_M[1],
+        north_min_m=HOUSE_NORTH_M[0],
+        north_max_m=HOUSE_NORTH_M[1],
+    )
     return [
         EnvironmentZone(environment="basement", up_max_m=BASEMENT_BOUNDARY_UP_M, **footprint),
         EnvironmentZone(environment="residential", up_min_m=BASEMENT_BOUNDARY_UP_M, **footprint),
@@ -91,23 +95,28 @@ def _turntable(name: str) -> Scenario:
     center = (TURNTABLE_CENTER_ENU_M[0], TURNTABLE_CENTER_ENU_M[1], BASEMENT_FLOOR_UP_M if basement else 0.0)
     return Scenario(
         name=name,
-        description=(f"Thesis Table 4.1 test {name.upper()}: turntable in the residential house ({location.lower()}), "
-                     f"radius {radius_cm:g} cm, {rate:g} turn/min ({speed_cms:g} cm/s); reference antenna "
-                     f"static outdoors in the backyard, 8 m away."),
+        description=(
+            f"Thesis Table 4.1 test {name.upper()}: turntable in the residential house ({location.lower()}), "
+            f"radius {radius_cm:g} cm, {rate:g} turn/min ({speed_cms:g} cm/s); reference antenna "
+            f"static outdoors in the backyard, 8 m away."
+        ),
         duration_s=WH_DURATION_S,
         reference=_outdoor_reference(),
         rover=AntennaConfig(
             motion=TurntableMotion(radius_m=radius_cm / 100.0, rate_turns_per_min=rate, center_enu_m=center),
-            environment="basement" if basement else "residential"),
+            environment="basement" if basement else "residential",
+        ),
     )
 
 
 def _navlab_static() -> Scenario:
     return Scenario(
         name="navlab-static",
-        description=("Thesis Section 4.3.1, static test: rover antenna static in the NavLab (third floor of the CCIT "
-                     "building, concrete walls, metal-coated windows, ~25 dB insertion loss); reference antenna on "
-                     "the roof."),
+        description=(
+            "Thesis Section 4.3.1, static test: rover antenna static in the NavLab (third floor of the CCIT "
+            "building, concrete walls, metal-coated windows, ~25 dB insertion loss); reference antenna on "
+            "the roof."
+        ),
         duration_s=300.0,
         site=NAVLAB_SITE,
         reference=_outdoor_reference(),
@@ -132,8 +141,10 @@ def _navlab_walk() -> Scenario:
     end = walk_schedule(motion)[-1][1]
     return Scenario(
         name="navlab-walk",
-        description=("Thesis Section 4.3.1, dynamic tests: a pedestrian walks the rover antenna back and forth along "
-                     "straight lines in the NavLab (concrete building) with a stop every 30 s; reference on the roof."),
+        description=(
+            "Thesis Section 4.3.1, dynamic tests: a pedestrian walks the rover antenna back and forth along "
+            "straight lines in the NavLab (concrete building) with a stop every 30 s; reference on the roof."
+        ),
         duration_s=float(np.ceil(end)),
         site=NAVLAB_SITE,
         reference=_outdoor_reference(),
@@ -155,10 +166,14 @@ def main_floor_walk_motion() -> PedestrianMotion:
     waypoints = [w(east_m=0.0, north_m=-2.5, speed_mps=1.0), w(east_m=0.0, north_m=-5.5, speed_mps=0.8)]
     for e, n in rooms:
         waypoints.append(w(east_m=e, north_m=n, speed_mps=1.0, pause_s=53.0))
-    waypoints += [w(east_m=0.0, north_m=-5.5, speed_mps=1.0), w(east_m=0.0, north_m=-2.5, speed_mps=0.8),
-                  w(east_m=BACKYARD_START_ENU_M[0], north_m=BACKYARD_START_ENU_M[1], speed_mps=1.0,
-                    pause_s=FINAL_ALIGNMENT_S)]
-    return PedestrianMotion(start_enu_m=BACKYARD_START_ENU_M, initial_pause_s=MAIN_FLOOR_ALIGNMENT_S, waypoints=waypoints)
+    waypoints += [
+        w(east_m=0.0, north_m=-5.5, speed_mps=1.0),
+        w(east_m=0.0, north_m=-2.5, speed_mps=0.8),
+        w(east_m=BACKYARD_START_ENU_M[0], north_m=BACKYARD_START_ENU_M[1], speed_mps=1.0, pause_s=FINAL_ALIGNMENT_S),
+    ]
+    return PedestrianMotion(
+        start_enu_m=BACKYARD_START_ENU_M, initial_pause_s=MAIN_FLOOR_ALIGNMENT_S, waypoints=waypoints
+    )
 
 
 def basement_walk_motion() -> PedestrianMotion:
@@ -168,7 +183,8 @@ def basement_walk_motion() -> PedestrianMotion:
     w = Waypoint
     down = BASEMENT_FLOOR_UP_M
     waypoints = [
-        w(east_m=0.0, north_m=-2.5, speed_mps=1.0), w(east_m=0.0, north_m=-5.5, speed_mps=0.8),
+        w(east_m=0.0, north_m=-2.5, speed_mps=1.0),
+        w(east_m=0.0, north_m=-5.5, speed_mps=0.8),
         w(east_m=-3.0, north_m=-7.0, speed_mps=1.0),
         w(east_m=-3.0, north_m=-10.5, up_m=down, speed_mps=0.4),  # stairs down
         w(east_m=-5.0, north_m=-13.0, up_m=down, speed_mps=0.8, pause_s=47.0),
@@ -176,8 +192,10 @@ def basement_walk_motion() -> PedestrianMotion:
         w(east_m=2.5, north_m=-8.0, up_m=down, speed_mps=0.8, pause_s=47.0),
         w(east_m=-3.0, north_m=-10.5, up_m=down, speed_mps=0.8),
         w(east_m=-3.0, north_m=-7.0, speed_mps=0.4),  # stairs up
-        w(east_m=0.0, north_m=-15.0, speed_mps=1.0), w(east_m=0.0, north_m=-18.5, speed_mps=0.8),  # front door
-        w(east_m=9.5, north_m=-18.5, speed_mps=1.2), w(east_m=9.5, north_m=-1.0, speed_mps=1.2),  # around the house
+        w(east_m=0.0, north_m=-15.0, speed_mps=1.0),
+        w(east_m=0.0, north_m=-18.5, speed_mps=0.8),  # front door
+        w(east_m=9.5, north_m=-18.5, speed_mps=1.2),
+        w(east_m=9.5, north_m=-1.0, speed_mps=1.2),  # around the house
         w(east_m=BACKYARD_START_ENU_M[0], north_m=BACKYARD_START_ENU_M[1], speed_mps=1.0, pause_s=FINAL_ALIGNMENT_S),
     ]
     return PedestrianMotion(start_enu_m=BACKYARD_START_ENU_M, initial_pause_s=BASEMENT_ALIGNMENT_S, waypoints=waypoints)
@@ -197,18 +215,24 @@ def _walk_scenario(name: str, description: str, motion: PedestrianMotion) -> Sce
 def _house_main_floor_walk() -> Scenario:
     return _walk_scenario(
         "house-main-floor-walk",
-        ("Thesis Section 5.2.3: a pedestrian carries the rover antenna (and IMU) from a static initial alignment in "
-         "the backyard into the residential house, about five minutes on the main floor (~7 dB insertion loss), "
-         "out again and a final alignment; reference antenna static in the backyard."),
-        main_floor_walk_motion())
+        (
+            "Thesis Section 5.2.3: a pedestrian carries the rover antenna (and IMU) from a static initial alignment in "
+            "the backyard into the residential house, about five minutes on the main floor (~7 dB insertion loss), "
+            "out again and a final alignment; reference antenna static in the backyard."
+        ),
+        main_floor_walk_motion(),
+    )
 
 
 def _house_basement_walk() -> Scenario:
     return _walk_scenario(
         "house-basement-walk",
-        ("Thesis Section 5.2.4: as the main-floor walk, but down the stairs for about three minutes in the basement "
-         "(~16 dB insertion loss), then out by the front door and around the house to the backyard."),
-        basement_walk_motion())
+        (
+            "Thesis Section 5.2.4: as the main-floor walk, but down the stairs for about three minutes in the basement "
+            "(~16 dB insertion loss), then out by the front door and around the house to the backyard."
+        ),
+        basement_walk_motion(),
+    )
 
 
 def _open_sky_static() -> Scenario:
@@ -226,12 +250,20 @@ def _wh(name: str) -> Callable[[], Scenario]:
 
 
 PRESETS: dict[str, tuple[str, Callable[[], Scenario]]] = {
-    **{name: (f"Table 4.1 {name.upper()}: turntable {radius:g} cm, {rate:g} turn/min, {location.lower()}", _wh(name))
-       for name, (location, radius, rate, _speed) in TABLE_4_1.items()},
+    **{
+        name: (f"Table 4.1 {name.upper()}: turntable {radius:g} cm, {rate:g} turn/min, {location.lower()}", _wh(name))
+        for name, (location, radius, rate, _speed) in TABLE_4_1.items()
+    },
     "navlab-static": ("NavLab (concrete building), rover static", _navlab_static),
     "navlab-walk": ("NavLab (concrete building), pedestrian back and forth with stops", _navlab_walk),
-    "house-main-floor-walk": ("Section 5.2.3: pedestrian, alignment outdoors, ~5 min on the main floor, out", _house_main_floor_walk),
-    "house-basement-walk": ("Section 5.2.4: pedestrian, alignment outdoors, ~3 min in the basement, out", _house_basement_walk),
+    "house-main-floor-walk": (
+        "Section 5.2.3: pedestrian, alignment outdoors, ~5 min on the main floor, out",
+        _house_main_floor_walk,
+    ),
+    "house-basement-walk": (
+        "Section 5.2.4: pedestrian, alignment outdoors, ~3 min in the basement, out",
+        _house_basement_walk,
+    ),
     "open-sky-static": ("both antennas static outdoors", _open_sky_static),
 }
 """Preset name -> (one-line description, factory returning the Scenario)."""

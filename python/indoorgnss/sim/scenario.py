@@ -75,7 +75,7 @@ class StartConfig(_Model):
     tow_s: float | None = Field(None, ge=0.0, lt=SECONDS_PER_WEEK, description="GPS seconds of week, s")
 
     @model_validator(mode="after")
-    def _both_or_neither(self) -> "StartConfig":
+    def _both_or_neither(self) -> StartConfig:
         if (self.gps_week is None) != (self.tow_s is None):
             raise ValueError("give both gps_week and tow_s, or neither")
         return self
@@ -111,8 +111,10 @@ class FrontEndConfig(_Model):
     if_hz: float = Field(0.42e6, description="intermediate frequency of L1, Hz (Table 5.4: 0.42 MHz)")
     quantization: Literal["int16", "int8"] = Field("int16", description="sample type of I and Q (Table 5.4: 16 bits)")
     target_rms_lsb: float = Field(
-        None, gt=0.0,  # type: ignore[arg-type]  # filled by _default_gain
-        description="RMS of the complex thermal noise sqrt(mean(I^2 + Q^2)), LSB (default 1000 for int16, 8 for int8)")
+        None,
+        gt=0.0,  # type: ignore[arg-type]  # filled by _default_gain
+        description="RMS of the complex thermal noise sqrt(mean(I^2 + Q^2)), LSB (default 1000 for int16, 8 for int8)",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -143,8 +145,10 @@ class FrontEndConfig(_Model):
     def _headroom(cls, rms: float, info: ValidationInfo) -> float:
         quantization = info.data.get("quantization")
         if quantization in FULL_SCALE_LSB and rms > FULL_SCALE_LSB[quantization] / 4.0:
-            raise ValueError(f"{rms:g} LSB leaves less than 4 RMS before {quantization} full scale "
-                             f"(at most {FULL_SCALE_LSB[quantization] / 4.0:g} LSB)")
+            raise ValueError(
+                f"{rms:g} LSB leaves less than 4 RMS before {quantization} full scale "
+                f"(at most {FULL_SCALE_LSB[quantization] / 4.0:g} LSB)"
+            )
         return rms
 
     @property
@@ -160,7 +164,7 @@ class FrontEndConfig(_Model):
     @property
     def noise_density_lsb2_per_hz(self) -> float:
         """N0 of the complex thermal noise, LSB^2/Hz: target_rms_lsb^2 / fs_hz."""
-        return self.target_rms_lsb ** 2 / self.fs_hz
+        return self.target_rms_lsb**2 / self.fs_hz
 
     def carrier_amplitude_lsb(self, cn0_dbhz):
         """Amplitude A (LSB) of the complex carrier A exp(j phi) of a signal at C/N0 (dB-Hz):
@@ -173,13 +177,20 @@ class OscillatorConfig(_Model):
     clock bias and drift (``oscillator.clock_errors``). Drift = fractional frequency error (s/s)."""
 
     frequency_offset_ppm: float = Field(
-        0.5, ge=-100.0, le=100.0,
-        description="constant fractional frequency offset, ppm (0.5 ppm = 788 Hz at L1); positive = runs fast")
+        0.5,
+        ge=-100.0,
+        le=100.0,
+        description="constant fractional frequency offset, ppm (0.5 ppm = 788 Hz at L1); positive = runs fast",
+    )
     random_walk_ppb_per_sqrt_s: float = Field(
-        0.1, ge=0.0, le=100.0,
-        description="frequency random walk: the drift's increments over tau have RMS this * sqrt(tau / 1 s), ppb")
+        0.1,
+        ge=0.0,
+        le=100.0,
+        description="frequency random walk: the drift's increments over tau have RMS this * sqrt(tau / 1 s), ppb",
+    )
     initial_clock_bias_s: float = Field(
-        1.0e-4, ge=-1.0, le=1.0, description="receiver clock minus GPS time at the start, s")
+        1.0e-4, ge=-1.0, le=1.0, description="receiver clock minus GPS time at the start, s"
+    )
 
 
 class EnvironmentZone(_Model):
@@ -200,7 +211,7 @@ class EnvironmentZone(_Model):
         return _check_environment(name)
 
     @model_validator(mode="after")
-    def _ordered(self) -> "EnvironmentZone":
+    def _ordered(self) -> EnvironmentZone:
         for axis in ("east", "north", "up"):
             low, high = getattr(self, f"{axis}_min_m"), getattr(self, f"{axis}_max_m")
             if low is not None and high is not None and low >= high:
@@ -230,10 +241,21 @@ class AntennaConfig(_Model):
     """One antenna: how it moves (a ``sim.motion`` model, chosen by ``kind``) and the environment its
     signals pass through, which may depend on where it is (``zones``)."""
 
-    motion: MotionModel = Field(default_factory=StaticMotion, description="trajectory model (kind = static, turntable, pedestrian, file)")
-    environment: str = Field("outdoor", description="environment outside every zone: a name of sim.channel.ENVIRONMENTS")
-    zones: list[EnvironmentZone] = Field(default_factory=list, description="ENU boxes with their own environment; the first containing the antenna wins")
-    extra_loss_db: float = Field(0.0, ge=0.0, le=60.0, description="loss on every satellite's signal on top of the environment, without fading (an attenuator), dB")
+    motion: MotionModel = Field(
+        default_factory=StaticMotion, description="trajectory model (kind = static, turntable, pedestrian, file)"
+    )
+    environment: str = Field(
+        "outdoor", description="environment outside every zone: a name of sim.channel.ENVIRONMENTS"
+    )
+    zones: list[EnvironmentZone] = Field(
+        default_factory=list, description="ENU boxes with their own environment; the first containing the antenna wins"
+    )
+    extra_loss_db: float = Field(
+        0.0,
+        ge=0.0,
+        le=60.0,
+        description="loss on every satellite's signal on top of the environment, without fading (an attenuator), dB",
+    )
 
     @field_validator("environment")
     @classmethod
@@ -267,8 +289,13 @@ _NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"
 class Scenario(_Model):
     """Everything the simulator needs to produce the reference and rover IF streams, IMU and truth."""
 
-    name: str = Field("scenario", min_length=1, max_length=80, pattern=_NAME_PATTERN,
-                      description="identifier: letters, digits, '-', '_', '.' (a file without one: its stem)")
+    name: str = Field(
+        "scenario",
+        min_length=1,
+        max_length=80,
+        pattern=_NAME_PATTERN,
+        description="identifier: letters, digits, '-', '_', '.' (a file without one: its stem)",
+    )
     description: str = Field("", description="free text")
     start: StartConfig = Field(default_factory=StartConfig, description="GPS start time")
     duration_s: float = Field(60.0, gt=0.0, le=86400.0, description="length of the simulated run, s")
@@ -279,11 +306,14 @@ class Scenario(_Model):
     front_end: FrontEndConfig = Field(default_factory=FrontEndConfig, description="shared front end (Table 5.4)")
     oscillator: OscillatorConfig = Field(default_factory=OscillatorConfig, description="shared oscillator")
     satellites: list[int] | None = Field(
-        None, description="PRNs to simulate (those of them above the mask); none = every satellite above the mask")
+        None, description="PRNs to simulate (those of them above the mask); none = every satellite above the mask"
+    )
     elevation_mask_deg: float = Field(10.0, ge=-5.0, le=60.0, description="satellites below are not simulated, deg")
     cn0_model: OpenSkyCn0Model = Field(default_factory=OpenSkyCn0Model, description="open-sky C/N0 versus elevation")
-    seed: int = Field(1, ge=0, le=2 ** 63 - 1, description="random seed of noise, fading and oscillator")
-    track_rate_hz: float = Field(1000.0, gt=0.0, le=1.0e5, description="rate of the signal-parameter truth (code, carrier), Hz")
+    seed: int = Field(1, ge=0, le=2**63 - 1, description="random seed of noise, fading and oscillator")
+    track_rate_hz: float = Field(
+        1000.0, gt=0.0, le=1.0e5, description="rate of the signal-parameter truth (code, carrier), Hz"
+    )
     truth_rate_hz: float = Field(100.0, gt=0.0, le=1.0e4, description="rate of the trajectory and IMU truth, Hz")
     observation_rate_hz: float = Field(10.0, gt=0.0, le=1.0e3, description="rate of the observation truth, Hz")
 
@@ -297,7 +327,9 @@ class Scenario(_Model):
                 raise ValueError(f"{rate_hz:g} Hz must divide track_rate_hz ({track_hz:g} Hz) a whole number of times")
         duration_s = info.data.get("duration_s")
         if duration_s is not None and duration_s * rate_hz < 1.0:
-            raise ValueError(f"duration_s = {duration_s:g} s is shorter than one observation interval (1 / {rate_hz:g} Hz)")
+            raise ValueError(
+                f"duration_s = {duration_s:g} s is shorter than one observation interval (1 / {rate_hz:g} Hz)"
+            )
         return rate_hz
 
 
@@ -446,9 +478,13 @@ def scenario_to_toml(scenario: Scenario) -> str:
 
     text = tomli_w.dumps(scenario_to_dict(scenario))
     # short number arrays (ENU vectors) on one line: [1.0, 2.0, 3.0]
-    text = _NUMBER_ARRAY.sub(lambda m: "[" + ", ".join(v.strip().rstrip(",") for v in m.group(1).splitlines()) + "]", text)
-    header = (f"# indoorgnss simulator scenario {scenario.name!r} (format: docs/simulator-scenarios.md)\n"
-              "# Units are in the field names: _m metres, _s seconds, _hz hertz, _deg degrees, _ppm, _lsb ...\n\n")
+    text = _NUMBER_ARRAY.sub(
+        lambda m: "[" + ", ".join(v.strip().rstrip(",") for v in m.group(1).splitlines()) + "]", text
+    )
+    header = (
+        f"# indoorgnss simulator scenario {scenario.name!r} (format: docs/simulator-scenarios.md)\n"
+        "# Units are in the field names: _m metres, _s seconds, _hz hertz, _deg degrees, _ppm, _lsb ...\n\n"
+    )
     return header + text
 
 

@@ -33,9 +33,9 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -124,8 +124,9 @@ class _SatelliteOrbit:
         position = np.array([s.position_m for s in states])
         velocity = np.array([s.velocity_mps for s in states])
         self.position = CubicHermiteSpline(times, position, velocity, axis=0)
-        self.clock = CubicHermiteSpline(times, np.array([s.clock_bias_s for s in states]),
-                                        np.array([s.clock_drift_sps for s in states]))
+        self.clock = CubicHermiteSpline(
+            times, np.array([s.clock_bias_s for s in states]), np.array([s.clock_drift_sps for s in states])
+        )
 
 
 def _receiver_ecef(site_ecef_m: np.ndarray, enu_to_ecef: np.ndarray, position_enu_m: np.ndarray) -> np.ndarray:
@@ -142,8 +143,14 @@ def _geometric_range(orbit: _SatelliteOrbit, receiver_ecef_m: np.ndarray, receiv
         satellite = orbit.position(transmit)
         angle = EARTH_ROTATION_RATE_RADPS * flight_s
         cos, sin = np.cos(angle), np.sin(angle)
-        rotated = np.stack([cos * satellite[:, 0] + sin * satellite[:, 1],
-                            -sin * satellite[:, 0] + cos * satellite[:, 1], satellite[:, 2]], axis=1)
+        rotated = np.stack(
+            [
+                cos * satellite[:, 0] + sin * satellite[:, 1],
+                -sin * satellite[:, 0] + cos * satellite[:, 1],
+                satellite[:, 2],
+            ],
+            axis=1,
+        )
         rho = np.linalg.norm(rotated - receiver_ecef_m, axis=1)
         flight_s = rho / SPEED_OF_LIGHT_MPS
     return rho, receive_tow_s - flight_s
@@ -171,27 +178,37 @@ class Simulator:
         # the bit index is a whole multiple of 50 bits per second from the GPS epoch.
         self.chip_origin_tow_s = math.floor(self.tow0_s) - 1.0
         self.bit_origin_index = int(round((self.gps_week * 604800 + self.chip_origin_tow_s) * 50))
-        visible = visible_satellites(ephemerides, self.site_ecef_m, self.gps_week, self.tow0_s,
-                                     scenario.elevation_mask_deg)
+        visible = visible_satellites(
+            ephemerides, self.site_ecef_m, self.gps_week, self.tow0_s, scenario.elevation_mask_deg
+        )
         if scenario.satellites is not None:
             visible = [v for v in visible if v[0] in set(scenario.satellites)]
         if not visible:
-            raise ConfigurationError(f"scenario {scenario.name}: no satellite (of those asked for) above the "
-                                     f"{scenario.elevation_mask_deg} deg mask at the start")
+            raise ConfigurationError(
+                f"scenario {scenario.name}: no satellite (of those asked for) above the "
+                f"{scenario.elevation_mask_deg} deg mask at the start"
+            )
         self.satellites: list[Satellite] = []
         for prn, azimuth_deg, elevation_deg in visible:
             candidates = [e for e in ephemerides if e.prn == prn]
-            ephemeris = as_broadcast(select(candidates, self.gps_week, self.tow0_s) or candidates[0],
-                                     self.gps_week, self.tow0_s)
-            bits, first = navigation_bits(ephemeris, self.iono, self.gps_week, self.chip_origin_tow_s,
-                                          self.duration_s + 3.0)
+            ephemeris = as_broadcast(
+                select(candidates, self.gps_week, self.tow0_s) or candidates[0], self.gps_week, self.tow0_s
+            )
+            bits, first = navigation_bits(
+                ephemeris, self.iono, self.gps_week, self.chip_origin_tow_s, self.duration_s + 3.0
+            )
             self.satellites.append(Satellite(prn, ephemeris, azimuth_deg, elevation_deg, bits, first))
-        self.orbits = {s.prn: _SatelliteOrbit(s.ephemeris, self.gps_week, self.tow0_s - 1.0,
-                                              self.tow0_s + self.duration_s + 1.0) for s in self.satellites}
+        self.orbits = {
+            s.prn: _SatelliteOrbit(s.ephemeris, self.gps_week, self.tow0_s - 1.0, self.tow0_s + self.duration_s + 1.0)
+            for s in self.satellites
+        }
         self.channels: dict[tuple[str, int, str], SatelliteChannel] = {
-            (antenna, s.prn, environment): make_channel(environment, s.prn, s.azimuth_deg, s.elevation_deg,
-                                                        seed=scenario.seed, antenna_id=antenna)
-            for antenna in ANTENNAS for s in self.satellites for environment in self._antenna(antenna).environments
+            (antenna, s.prn, environment): make_channel(
+                environment, s.prn, s.azimuth_deg, s.elevation_deg, seed=scenario.seed, antenna_id=antenna
+            )
+            for antenna in ANTENNAS
+            for s in self.satellites
+            for environment in self._antenna(antenna).environments
         }
         self._last_gain_phase: dict[tuple[str, int, str], float] = {}
 
@@ -209,12 +226,19 @@ class Simulator:
         enu = line @ self.enu_to_ecef
         azimuth = np.arctan2(enu[:, 0], enu[:, 1]) % (2 * np.pi)
         elevation = np.arctan2(enu[:, 2], np.hypot(enu[:, 0], enu[:, 1]))
-        iono = np.array([klobuchar_delay_m(self.iono, self.site_lat_rad, self.site_lon_rad, a, e, t % 604800)
-                         for a, e, t in zip(azimuth, elevation, coarse)])
+        iono = np.array(
+            [
+                klobuchar_delay_m(self.iono, self.site_lat_rad, self.site_lon_rad, a, e, t % 604800)
+                for a, e, t in zip(azimuth, elevation, coarse)
+            ]
+        )
         tropo = np.array([troposphere_delay_m(self.site_lat_rad, self.site_height_m, e) for e in elevation])
-        return (np.interp(tow_s, coarse, iono), np.interp(tow_s, coarse, tropo),
-                np.degrees(np.interp(tow_s, coarse, np.unwrap(azimuth))) % 360.0,
-                np.degrees(np.interp(tow_s, coarse, elevation)))
+        return (
+            np.interp(tow_s, coarse, iono),
+            np.interp(tow_s, coarse, tropo),
+            np.degrees(np.interp(tow_s, coarse, np.unwrap(azimuth))) % 360.0,
+            np.degrees(np.interp(tow_s, coarse, elevation)),
+        )
 
     def block_tracks(self, antenna: str, epochs: np.ndarray) -> tuple[list[PathTrack], pd.DataFrame]:
         """The path tracks of one antenna at the track epochs of integer index `epochs` (epoch k is at
@@ -229,7 +253,10 @@ class Simulator:
         clock_bias_s = clock.bias_s + clock.drift_s_per_s * np.minimum(t_s, 0.0)
         receive_clock_tow = self.tow0_s + t_s
         true_tow = receive_clock_tow - clock_bias_s
-        wind_up = wind_up_cycles(trajectory.attitude_rad[:, 2]) - wind_up_cycles(self.trajectories[antenna].attitude_rad[:1, 2])[0]
+        wind_up = (
+            wind_up_cycles(trajectory.attitude_rad[:, 2])
+            - wind_up_cycles(self.trajectories[antenna].attitude_rad[:1, 2])[0]
+        )
         config = self._antenna(antenna)
         names = config.environment_at(trajectory.position_enu_m)
         weights = self._environment_weights(antenna, t_s)
@@ -254,28 +281,50 @@ class Simulator:
                     continue
                 direct += w * channel.amplitude_scale * channel.direct_gain(trajectory.position_enu_m)
                 if channel.has_nlos:
-                    secondary.append((environment, w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m),
-                                      channel.nlos_excess_delay_m))
+                    secondary.append(
+                        (
+                            environment,
+                            w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m),
+                            channel.nlos_excess_delay_m,
+                        )
+                    )
             if config.extra_loss_db:
                 attenuation = 10.0 ** (-config.extra_loss_db / 20.0)
                 direct = direct * attenuation
                 secondary = [(environment, gain * attenuation, delay_m) for environment, gain, delay_m in secondary]
             gain_phase = self._continuous_phase((antenna, sat.prn, "direct"), epochs, direct)
             # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
-            code_chips = ((self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS) * CHIP_RATE_CPS
+            code_chips = (
+                (self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS
+            ) * CHIP_RATE_CPS
             carrier_cycles = -carrier_range / GPS_L1_WAVELENGTH_M + wind_up + gain_phase
-            common = dict(prn=sat.prn, t0_s=float(t_s[0]), dt_s=self.track_dt_s, bits=sat.bits,
-                          bits_first_index=sat.bits_first_index - self.bit_origin_index)
-            tracks.append(PathTrack(code_chips=code_chips, carrier_cycles=carrier_cycles,
-                                    amplitude=amplitude_open * np.abs(direct), **common))
+            common = dict(
+                prn=sat.prn,
+                t0_s=float(t_s[0]),
+                dt_s=self.track_dt_s,
+                bits=sat.bits,
+                bits_first_index=sat.bits_first_index - self.bit_origin_index,
+            )
+            tracks.append(
+                PathTrack(
+                    code_chips=code_chips,
+                    carrier_cycles=carrier_cycles,
+                    amplitude=amplitude_open * np.abs(direct),
+                    **common,
+                )
+            )
             # Each environment's secondary path keeps its own fixed excess delay; only its gain blends.
             for environment, gain, delay_m in secondary:
                 phase = self._continuous_phase((antenna, sat.prn, "nlos", environment), epochs, gain)
-                tracks.append(PathTrack(
-                    code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
-                    # Its carrier phase offset is inside the secondary field's random phases.
-                    carrier_cycles=carrier_cycles - gain_phase + phase,
-                    amplitude=amplitude_open * np.abs(gain), **common))
+                tracks.append(
+                    PathTrack(
+                        code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
+                        # Its carrier phase offset is inside the secondary field's random phases.
+                        carrier_cycles=carrier_cycles - gain_phase + phase,
+                        amplitude=amplitude_open * np.abs(gain),
+                        **common,
+                    )
+                )
             nlos_power = np.zeros(len(t_s))
             nlos_delay = np.zeros(len(t_s))
             for _, gain, delay_m in secondary:
@@ -291,16 +340,36 @@ class Simulator:
             for j, environment in enumerate(config.environments):
                 blocked |= (weights[:, j] > 0.5) & self.channels[(antenna, sat.prn, environment)].blocked
             week, tow = split_week(self.gps_week, receive_clock_tow)
-            rows.append(pd.DataFrame({
-                "t_s": t_s, "gps_week": week, "tow_s": tow, "prn": sat.prn, "antenna": antenna,
-                "pseudorange_m": pseudorange, "doppler_hz": doppler, "carrier_cycles": carrier_cycles - gain_phase,
-                "cn0_dbhz": cn0, "lock": True, "open_sky_cn0_dbhz": open_sky, "line_of_sight": ~blocked,
-                "excess_delay_m": np.where(has_nlos, nlos_delay, 0.0), "nlos_cn0_dbhz": np.where(has_nlos, nlos_cn0, np.nan),
-                "wind_up_cycles": wind_up, "range_m": rho, "receiver_clock_bias_m": SPEED_OF_LIGHT_MPS * clock_bias_s,
-                "receiver_clock_drift_mps": SPEED_OF_LIGHT_MPS * clock.drift_s_per_s,
-                "satellite_clock_m": SPEED_OF_LIGHT_MPS * satellite_clock_s, "iono_m": iono, "tropo_m": tropo,
-                "elevation_deg": elevation_deg, "azimuth_deg": azimuth_deg, "environment": names,
-            }))
+            rows.append(
+                pd.DataFrame(
+                    {
+                        "t_s": t_s,
+                        "gps_week": week,
+                        "tow_s": tow,
+                        "prn": sat.prn,
+                        "antenna": antenna,
+                        "pseudorange_m": pseudorange,
+                        "doppler_hz": doppler,
+                        "carrier_cycles": carrier_cycles - gain_phase,
+                        "cn0_dbhz": cn0,
+                        "lock": True,
+                        "open_sky_cn0_dbhz": open_sky,
+                        "line_of_sight": ~blocked,
+                        "excess_delay_m": np.where(has_nlos, nlos_delay, 0.0),
+                        "nlos_cn0_dbhz": np.where(has_nlos, nlos_cn0, np.nan),
+                        "wind_up_cycles": wind_up,
+                        "range_m": rho,
+                        "receiver_clock_bias_m": SPEED_OF_LIGHT_MPS * clock_bias_s,
+                        "receiver_clock_drift_mps": SPEED_OF_LIGHT_MPS * clock.drift_s_per_s,
+                        "satellite_clock_m": SPEED_OF_LIGHT_MPS * satellite_clock_s,
+                        "iono_m": iono,
+                        "tropo_m": tropo,
+                        "elevation_deg": elevation_deg,
+                        "azimuth_deg": azimuth_deg,
+                        "environment": names,
+                    }
+                )
+            )
         return tracks, pd.concat(rows, ignore_index=True)
 
     def _environment_weights(self, antenna: str, t_s: np.ndarray) -> np.ndarray:
@@ -317,8 +386,9 @@ class Simulator:
         positions = trajectory.interpolate(np.clip(extended, 0.0, trajectory.t_s[-1])).position_enu_m
         names = config.environment_at(positions)
         kernel = np.ones(window) / window
-        return np.stack([np.convolve((names == name).astype(float), kernel, mode="valid")
-                         for name in config.environments], axis=1)
+        return np.stack(
+            [np.convolve((names == name).astype(float), kernel, mode="valid") for name in config.environments], axis=1
+        )
 
     def _continuous_phase(self, key, epochs: np.ndarray, gain: np.ndarray) -> np.ndarray:
         """The phase of a complex gain in cycles at the track epochs (integer indices), unwrapped and
@@ -368,10 +438,13 @@ def ion_metadata_xml(scenario: Scenario, files: dict[str, str]) -> str:
       </chunk>
     </block>
   </lane>""")
-    file_elements = "\n".join(f"""  <file>
+    file_elements = "\n".join(
+        f"""  <file>
     <url>{escape(files[antenna])}</url>
     <lane id="{antenna}"/>
-  </file>""" for antenna in ANTENNAS)
+  </file>"""
+        for antenna in ANTENNAS
+    )
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <metadata xmlns="http://www.ion.org/standards/sdrwg/schema/metadata.xsd">
   <comment format="text">indoorgnss simulation {escape(scenario.name)}: reference and rover on one oscillator</comment>
@@ -407,20 +480,36 @@ def trajectory_table(simulator: Simulator, antenna: str, duration_s: float) -> p
     velocity = trajectory.velocity_enu_mps[keep]
     position = trajectory.position_enu_m[keep]
     week, tow = split_week(simulator.gps_week, simulator.tow0_s + t)
-    return pd.DataFrame({
-        "antenna": antenna, "t_s": t, "gps_week": week, "tow_s": tow,
-        "lat_deg": np.degrees(lat), "lon_deg": np.degrees(lon), "height_m": height,
-        "ve_mps": velocity[:, 0], "vn_mps": velocity[:, 1], "vu_mps": velocity[:, 2],
-        "roll_deg": attitude[:, 0], "pitch_deg": attitude[:, 1], "yaw_deg": attitude[:, 2],
-        "wx_radps": rate[:, 0], "wy_radps": rate[:, 1], "wz_radps": rate[:, 2],
-        "east_m": position[:, 0], "north_m": position[:, 1], "up_m": position[:, 2],
-    })
+    return pd.DataFrame(
+        {
+            "antenna": antenna,
+            "t_s": t,
+            "gps_week": week,
+            "tow_s": tow,
+            "lat_deg": np.degrees(lat),
+            "lon_deg": np.degrees(lon),
+            "height_m": height,
+            "ve_mps": velocity[:, 0],
+            "vn_mps": velocity[:, 1],
+            "vu_mps": velocity[:, 2],
+            "roll_deg": attitude[:, 0],
+            "pitch_deg": attitude[:, 1],
+            "yaw_deg": attitude[:, 2],
+            "wx_radps": rate[:, 0],
+            "wy_radps": rate[:, 1],
+            "wz_radps": rate[:, 2],
+            "east_m": position[:, 0],
+            "north_m": position[:, 1],
+            "up_m": position[:, 2],
+        }
+    )
 
 
 def resolved_scenario(simulator: Simulator, duration_s: float) -> Scenario:
     """The scenario with its start time and duration made explicit."""
-    return simulator.scenario.model_copy(update={
-        "start": StartConfig(gps_week=simulator.gps_week, tow_s=simulator.tow0_s), "duration_s": duration_s})
+    return simulator.scenario.model_copy(
+        update={"start": StartConfig(gps_week=simulator.gps_week, tow_s=simulator.tow0_s), "duration_s": duration_s}
+    )
 
 
 def simulate(
@@ -459,14 +548,27 @@ def simulate(
             epochs = np.arange(k0, k1 + 1)
             for stream_id, antenna in enumerate(ANTENNAS, start=1):
                 tracks, truth = simulator.block_tracks(antenna, epochs)
-                samples = synthesize(tracks, fs, front_end.if_hz, front_end.target_rms_lsb, scenario.seed,
-                                     stream_id=stream_id, first_sample=done_samples, count=count)
+                samples = synthesize(
+                    tracks,
+                    fs,
+                    front_end.if_hz,
+                    front_end.target_rms_lsb,
+                    scenario.seed,
+                    stream_id=stream_id,
+                    first_sample=done_samples,
+                    count=count,
+                )
                 quantized, fraction = quantize(samples, front_end.bits, gain=1.0)
-                handles[antenna].write(np.ascontiguousarray(quantized, dtype="<i2" if front_end.bits == 16 else "i1").data)
+                handles[antenna].write(
+                    np.ascontiguousarray(quantized, dtype="<i2" if front_end.bits == 16 else "i1").data
+                )
                 clipped[antenna] += fraction * count
                 epoch_index = np.tile(epochs, len(simulator.satellites))
-                keep = (truth["t_s"].to_numpy() >= t_first - 1e-12) & (truth["t_s"].to_numpy() < t_last - 1e-12) \
+                keep = (
+                    (truth["t_s"].to_numpy() >= t_first - 1e-12)
+                    & (truth["t_s"].to_numpy() < t_last - 1e-12)
                     & (epoch_index % truth_every == 0)
+                )
                 truth_blocks.append(truth[keep])
             done_samples += count
             if progress is not None:
@@ -484,22 +586,42 @@ def simulate(
                     handle.truncate(expected)
                 os.replace(partial[antenna], out / names[antenna])
                 files[antenna] = out / names[antenna]
-            files.update(_write_truth(simulator, out, names, truth_blocks, duration_done, clipped, done_samples, completed))
+            files.update(
+                _write_truth(simulator, out, names, truth_blocks, duration_done, clipped, done_samples, completed)
+            )
         else:
             for path in partial.values():
                 path.unlink(missing_ok=True)
-    return SimulationResult(out, files, duration_done, [s.prn for s in simulator.satellites], completed,
-                            {a: clipped[a] / max(done_samples, 1) for a in ANTENNAS})
+    return SimulationResult(
+        out,
+        files,
+        duration_done,
+        [s.prn for s in simulator.satellites],
+        completed,
+        {a: clipped[a] / max(done_samples, 1) for a in ANTENNAS},
+    )
 
 
-def _write_truth(simulator: Simulator, out: Path, names: dict[str, str], truth_blocks: list[pd.DataFrame],
-                 duration_s: float, clipped: dict[str, float], samples: int, completed: bool) -> dict[str, Path]:
+def _write_truth(
+    simulator: Simulator,
+    out: Path,
+    names: dict[str, str],
+    truth_blocks: list[pd.DataFrame],
+    duration_s: float,
+    clipped: dict[str, float],
+    samples: int,
+    completed: bool,
+) -> dict[str, Path]:
     """Write the metadata, truth tables, resolved scenario and summary of the finished duration."""
     scenario = simulator.scenario
-    files = {"metadata": out / "simulation.sdrx", "navigation": out / "navigation.rnx",
-             "truth_observations": out / "truth_observations.csv",
-             "truth_trajectory": out / "truth_trajectory.csv", "scenario": out / "scenario.toml",
-             "summary": out / "summary.json"}
+    files = {
+        "metadata": out / "simulation.sdrx",
+        "navigation": out / "navigation.rnx",
+        "truth_observations": out / "truth_observations.csv",
+        "truth_trajectory": out / "truth_trajectory.csv",
+        "scenario": out / "scenario.toml",
+        "summary": out / "summary.json",
+    }
     write_text_atomically(files["metadata"], ion_metadata_xml(scenario, names))
     write_rinex_nav([s.ephemeris for s in simulator.satellites], files["navigation"], simulator.iono)
     observations = pd.concat(truth_blocks, ignore_index=True).sort_values(["t_s", "antenna", "prn"], kind="stable")
@@ -510,11 +632,19 @@ def _write_truth(simulator: Simulator, out: Path, names: dict[str, str], truth_b
         trajectories.to_csv(temporary, index=False, float_format="%.12g")
     write_text_atomically(files["scenario"], scenario_to_toml(resolved_scenario(simulator, duration_s)))
     summary = {
-        "scenario": scenario.name, "completed": completed, "duration_s": duration_s, "samples_per_stream": samples,
-        "fs_hz": scenario.front_end.fs_hz, "if_hz": scenario.front_end.if_hz,
-        "quantization": scenario.front_end.quantization, "gps_week": simulator.gps_week, "start_tow_s": simulator.tow0_s,
-        "satellites": [{"prn": s.prn, "azimuth_deg": round(s.azimuth_deg, 2), "elevation_deg": round(s.elevation_deg, 2)}
-                       for s in simulator.satellites],
+        "scenario": scenario.name,
+        "completed": completed,
+        "duration_s": duration_s,
+        "samples_per_stream": samples,
+        "fs_hz": scenario.front_end.fs_hz,
+        "if_hz": scenario.front_end.if_hz,
+        "quantization": scenario.front_end.quantization,
+        "gps_week": simulator.gps_week,
+        "start_tow_s": simulator.tow0_s,
+        "satellites": [
+            {"prn": s.prn, "azimuth_deg": round(s.azimuth_deg, 2), "elevation_deg": round(s.elevation_deg, 2)}
+            for s in simulator.satellites
+        ],
         "clipped_fraction": {a: clipped[a] / max(samples, 1) for a in ANTENNAS},
     }
     write_text_atomically(files["summary"], json.dumps(summary, indent=1) + "\n")

@@ -71,7 +71,9 @@ def synthesize_test_signal(
     )
 
 
-def random_satellites(count: int, cn0_dbhz: float, seed: int, doppler_halfwidth_hz: float = 5000.0) -> list[TestSatellite]:
+def random_satellites(
+    count: int, cn0_dbhz: float, seed: int, doppler_halfwidth_hz: float = 5000.0
+) -> list[TestSatellite]:
     """`count` distinct PRNs with uniformly random Doppler, code delay and carrier phase."""
     rng = np.random.default_rng(seed)
     prns = rng.choice(np.arange(1, 33), size=count, replace=False)

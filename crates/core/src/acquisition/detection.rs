@@ -29,7 +29,9 @@ pub fn ln_gamma(x: f64) -> f64 {
     let sum = COEFFICIENTS[1..]
         .iter()
         .enumerate()
-        .fold(COEFFICIENTS[0], |acc, (i, c)| acc + c / (x + i as f64 + 1.0));
+        .fold(COEFFICIENTS[0], |acc, (i, c)| {
+            acc + c / (x + i as f64 + 1.0)
+        });
     0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
 }
 
@@ -119,7 +121,11 @@ pub fn metric_threshold(total_probability: f64, cells: usize, noncoherent: f64) 
 /// For white Gaussian noise it equals the number of non-coherent blocks K; narrowband spurs or
 /// noise correlated from block to block make it smaller.
 pub fn effective_shape(mean: f64, variance: f64) -> f64 {
-    if variance > 0.0 { mean * mean / variance } else { f64::INFINITY }
+    if variance > 0.0 {
+        mean * mean / variance
+    } else {
+        f64::INFINITY
+    }
 }
 
 #[cfg(test)]
@@ -157,7 +163,10 @@ mod tests {
                     sum += term;
                 }
                 let exact = -x + sum.ln();
-                assert!((ln_gamma_survival(k as f64, x) - exact).abs() < 1e-9, "k {k} x {x}");
+                assert!(
+                    (ln_gamma_survival(k as f64, x) - exact).abs() < 1e-9,
+                    "k {k} x {x}"
+                );
             }
         }
         assert!((ln_gamma(10.0) - 362_880f64.ln()).abs() < 1e-12);

@@ -92,7 +92,8 @@ impl Default for AcquisitionConfig {
 impl AcquisitionConfig {
     /// The Doppler bin spacing in Hz.
     pub fn doppler_step(&self) -> f64 {
-        self.doppler_step_hz.unwrap_or(1.0 / (2.0 * self.coherent_ms as f64 * 1e-3))
+        self.doppler_step_hz
+            .unwrap_or(1.0 / (2.0 * self.coherent_ms as f64 * 1e-3))
     }
 
     /// Number of milliseconds of samples the search reads.
@@ -174,8 +175,14 @@ struct BlockPlan {
 impl BlockPlan {
     fn new(fs_hz: f64, if_hz: f64, total_ms: usize) -> Self {
         let (samples_per_code, exact) = samples_per_code_period(fs_hz);
-        let shift_bin_hz = if exact { Some(fs_hz / samples_per_code as f64) } else { None };
-        let block_starts = (0..total_ms).map(|m| (m as f64 * fs_hz * 1e-3).round() as usize).collect();
+        let shift_bin_hz = if exact {
+            Some(fs_hz / samples_per_code as f64)
+        } else {
+            None
+        };
+        let block_starts = (0..total_ms)
+            .map(|m| (m as f64 * fs_hz * 1e-3).round() as usize)
+            .collect();
         let mut planner = FftPlanner::new();
         BlockPlan {
             fs_hz,
@@ -189,7 +196,9 @@ impl BlockPlan {
     }
 
     fn samples_needed(&self) -> usize {
-        self.block_starts.last().map_or(0, |s| s + self.samples_per_code)
+        self.block_starts
+            .last()
+            .map_or(0, |s| s + self.samples_per_code)
     }
 
     /// Split a Doppler into a residual wiped in the time domain and an FFT-bin shift.
@@ -206,7 +215,12 @@ impl BlockPlan {
     /// Spectra of the coherent windows after wiping off the carrier at IF + `residual_hz`: the
     /// `coherent_ms` wiped 1-ms blocks of each window are summed sample by sample (folded), which
     /// equals summing their correlations, then transformed once.
-    fn folded_spectra(&self, samples: &[Complex32], residual_hz: f64, coherent_ms: usize) -> Vec<Vec<Complex32>> {
+    fn folded_spectra(
+        &self,
+        samples: &[Complex32],
+        residual_hz: f64,
+        coherent_ms: usize,
+    ) -> Vec<Vec<Complex32>> {
         let n = self.samples_per_code;
         let cycles_per_sample = (self.if_hz + residual_hz) / self.fs_hz;
         let mut scratch = vec![Complex32::new(0.0, 0.0); self.forward.get_inplace_scratch_len()];
@@ -217,8 +231,10 @@ impl BlockPlan {
                 for &start in window {
                     // A phasor rotated sample by sample (f64), started exactly at each block.
                     let cycles = (cycles_per_sample * start as f64).rem_euclid(1.0);
-                    let mut phasor = Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles);
-                    let step = Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles_per_sample);
+                    let mut phasor =
+                        Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles);
+                    let step =
+                        Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * cycles_per_sample);
                     for (value, sample) in folded.iter_mut().zip(&samples[start..start + n]) {
                         *value += sample * Complex32::new(phasor.re as f32, phasor.im as f32);
                         phasor *= step;
@@ -234,13 +250,21 @@ impl BlockPlan {
 /// The Doppler bins of a search space.
 fn doppler_bins(space: &SearchSpace, step_hz: f64) -> Vec<f64> {
     let half = (space.doppler_halfwidth_hz / step_hz + 1e-9).floor() as i64;
-    (-half..=half).map(|k| space.doppler_center_hz + k as f64 * step_hz).collect()
+    (-half..=half)
+        .map(|k| space.doppler_center_hz + k as f64 * step_hz)
+        .collect()
 }
 
 /// Conjugate spectrum of one code period of the PRN's replica.
 fn replica_spectrum(prn: u8, plan: &BlockPlan) -> Result<Vec<Complex32>, AcquisitionError> {
     let code = ca_code(prn).ok_or(AcquisitionError::InvalidPrn(prn))?;
-    let sampled = sample_code(&code, plan.fs_hz, 0.0, CA_CHIP_RATE_CPS, plan.samples_per_code);
+    let sampled = sample_code(
+        &code,
+        plan.fs_hz,
+        0.0,
+        CA_CHIP_RATE_CPS,
+        plan.samples_per_code,
+    );
     let mut spectrum: Vec<Complex32> = sampled.iter().map(|&c| Complex32::new(c, 0.0)).collect();
     plan.forward.process(&mut spectrum);
     Ok(spectrum.iter().map(|c| c.conj()).collect())
@@ -264,16 +288,25 @@ fn accumulate_row(
     let window_s = config.coherent_ms as f64 * 1e-3;
     for (k, spectrum) in windows.iter().enumerate() {
         let (head, tail) = spectrum.split_at(shift);
-        for (out, (value, code)) in product.iter_mut().zip(tail.iter().chain(head.iter()).zip(replica)) {
+        for (out, (value, code)) in product
+            .iter_mut()
+            .zip(tail.iter().chain(head.iter()).zip(replica))
+        {
             *out = value * code;
         }
-        plan.inverse.process_with_scratch(&mut product, &mut scratch);
+        plan.inverse
+            .process_with_scratch(&mut product, &mut scratch);
         // Realign to the code delay at the first sample: the code Doppler moves the delay by
         // −f_D/f_L1 per second (evaluated at the window's middle).
         let t_mid = plan.block_starts[k * config.coherent_ms] as f64 / plan.fs_hz + 0.5 * window_s;
-        let drift = ((code_drift_samples_per_s * t_mid).round() as i64).rem_euclid(n as i64) as usize;
+        let drift =
+            ((code_drift_samples_per_s * t_mid).round() as i64).rem_euclid(n as i64) as usize;
         let (first, second) = row.split_at_mut(drift);
-        for (cell, value) in second.iter_mut().chain(first.iter_mut()).zip(product.iter()) {
+        for (cell, value) in second
+            .iter_mut()
+            .chain(first.iter_mut())
+            .zip(product.iter())
+        {
             *cell += value.norm_sqr();
         }
     }
@@ -324,7 +357,9 @@ fn evaluate_surface(
 ) -> AcquisitionResult {
     let n = plan.samples_per_code;
     let samples_per_chip = plan.fs_hz / CA_CHIP_RATE_CPS;
-    let window: Vec<bool> = (0..n).map(|lag| lag_in_window(space, lag, n, samples_per_chip)).collect();
+    let window: Vec<bool> = (0..n)
+        .map(|lag| lag_in_window(space, lag, n, samples_per_chip))
+        .collect();
     let lags_in_window = window.iter().filter(|&&w| w).count();
     let mut peak = (0usize, 0usize, f32::NEG_INFINITY);
     for (bin, row) in surface.chunks(n).enumerate() {
@@ -340,8 +375,11 @@ fn evaluate_surface(
     // own code sidelobes would otherwise raise the floor and the variance of a strong signal's search;
     // where every row lies inside the main lobe (a narrow assisted search), every cell farther than
     // 1.5 chips from the peak delay.
-    let main_lobe_bins = (1.0 / (config.coherent_ms as f64 * 1e-3 * config.doppler_step()) + 1e-9).floor() as usize;
-    let far_rows = (0..bins.len()).filter(|bin| bin.abs_diff(peak_bin) > main_lobe_bins).count();
+    let main_lobe_bins =
+        (1.0 / (config.coherent_ms as f64 * 1e-3 * config.doppler_step()) + 1e-9).floor() as usize;
+    let far_rows = (0..bins.len())
+        .filter(|bin| bin.abs_diff(peak_bin) > main_lobe_bins)
+        .count();
     let exclusion = (1.5 * samples_per_chip).ceil() as usize;
     let (mut noise_sum, mut noise_square_sum, mut noise_count) = (0.0f64, 0.0f64, 0usize);
     for (bin, row) in surface.chunks(n).enumerate() {
@@ -359,7 +397,8 @@ fn evaluate_surface(
         }
     }
     let noise_floor = noise_sum / noise_count.max(1) as f64;
-    let noise_variance = (noise_square_sum / noise_count.max(1) as f64 - noise_floor.powi(2)).max(0.0);
+    let noise_variance =
+        (noise_square_sum / noise_count.max(1) as f64 - noise_floor.powi(2)).max(0.0);
     // The noise law: Gamma(K) for white noise; fewer degrees of freedom where the real noise has
     // spurs or block-to-block correlation (never more than K, so never more optimistic).
     let effective_noncoherent = detection::effective_shape(noise_floor, noise_variance)
@@ -374,7 +413,11 @@ fn evaluate_surface(
         at(peak_bin, (peak_lag + 1) % n).sqrt(),
     );
     let doppler_offset = if peak_bin > 0 && peak_bin + 1 < bins.len() {
-        parabola_peak_offset(at(peak_bin - 1, peak_lag).sqrt(), centre, at(peak_bin + 1, peak_lag).sqrt())
+        parabola_peak_offset(
+            at(peak_bin - 1, peak_lag).sqrt(),
+            centre,
+            at(peak_bin + 1, peak_lag).sqrt(),
+        )
     } else {
         0.0
     };
@@ -385,9 +428,15 @@ fn evaluate_surface(
     // C/N0 from the coherent SNR at the peak, corrected for the residual code and Doppler offsets.
     let coherent_s = config.coherent_ms as f64 * 1e-3;
     let snr = (peak_value as f64 - noise_floor) / noise_floor;
-    let code_loss = (1.0 - code_offset.abs() / samples_per_chip).max(0.05).powi(2);
+    let code_loss = (1.0 - code_offset.abs() / samples_per_chip)
+        .max(0.05)
+        .powi(2);
     let x = std::f64::consts::PI * doppler_offset * step * coherent_s;
-    let doppler_loss = if x.abs() < 1e-9 { 1.0 } else { (x.sin() / x).powi(2) };
+    let doppler_loss = if x.abs() < 1e-9 {
+        1.0
+    } else {
+        (x.sin() / x).powi(2)
+    };
     let cn0_dbhz = if snr > 0.0 {
         10.0 * (snr / (coherent_s * code_loss * doppler_loss)).log10()
     } else {
@@ -395,7 +444,8 @@ fn evaluate_surface(
     };
 
     let cells = bins.len() * lags_in_window;
-    let threshold = detection::metric_threshold(config.false_alarm_probability, cells, effective_noncoherent);
+    let threshold =
+        detection::metric_threshold(config.false_alarm_probability, cells, effective_noncoherent);
     let metric = peak_value as f64 / noise_floor;
     AcquisitionResult {
         prn: space.prn,
@@ -411,20 +461,30 @@ fn evaluate_surface(
         cells,
         doppler_bins_hz: bins,
         samples_per_code: n,
-        surface: if config.keep_surface { surface } else { Vec::new() },
+        surface: if config.keep_surface {
+            surface
+        } else {
+            Vec::new()
+        },
     }
 }
 
 fn validate(config: &AcquisitionConfig, spaces: &[SearchSpace]) -> Result<(), AcquisitionError> {
     let invalid = |message: String| Err(AcquisitionError::InvalidConfig(message));
     if !(1..=10).contains(&config.coherent_ms) {
-        return invalid(format!("coherent integration must be 1 to 10 ms, not {}", config.coherent_ms));
+        return invalid(format!(
+            "coherent integration must be 1 to 10 ms, not {}",
+            config.coherent_ms
+        ));
     }
     if config.noncoherent == 0 {
         return invalid("at least one non-coherent sum is needed".into());
     }
     if !(config.doppler_step() > 0.0) {
-        return invalid(format!("the Doppler step must be positive, not {}", config.doppler_step()));
+        return invalid(format!(
+            "the Doppler step must be positive, not {}",
+            config.doppler_step()
+        ));
     }
     if !(config.false_alarm_probability > 0.0 && config.false_alarm_probability < 1.0) {
         return invalid(format!(
@@ -437,7 +497,10 @@ fn validate(config: &AcquisitionConfig, spaces: &[SearchSpace]) -> Result<(), Ac
             return Err(AcquisitionError::InvalidPrn(space.prn));
         }
         if !(space.doppler_halfwidth_hz >= 0.0) || !(space.code_halfwidth_chips >= 0.0) {
-            return invalid(format!("PRN {}: search half-widths must not be negative", space.prn));
+            return invalid(format!(
+                "PRN {}: search half-widths must not be negative",
+                space.prn
+            ));
         }
     }
     Ok(())
@@ -461,7 +524,10 @@ pub fn acquire(
     let plan = BlockPlan::new(fs_hz, if_hz, config.total_ms());
     let needed = plan.samples_needed();
     if samples.len() < needed {
-        return Err(AcquisitionError::NotEnoughSamples { needed, available: samples.len() });
+        return Err(AcquisitionError::NotEnoughSamples {
+            needed,
+            available: samples.len(),
+        });
     }
     let n = plan.samples_per_code;
     let step = config.doppler_step();
@@ -477,7 +543,12 @@ pub fn acquire(
 
     let folded: BTreeMap<i64, Vec<Vec<Complex32>>> = groups
         .iter()
-        .map(|(&key, &residual)| (key, plan.folded_spectra(samples, residual, config.coherent_ms)))
+        .map(|(&key, &residual)| {
+            (
+                key,
+                plan.folded_spectra(samples, residual, config.coherent_ms),
+            )
+        })
         .collect();
 
     let search_one = |(space, space_bins): (&SearchSpace, Vec<f64>)| -> Result<AcquisitionResult, AcquisitionError> {
@@ -494,7 +565,9 @@ pub fn acquire(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .build()
-        .map_err(|e| AcquisitionError::InvalidConfig(format!("cannot start worker threads: {e}")))?;
+        .map_err(|e| {
+            AcquisitionError::InvalidConfig(format!("cannot start worker threads: {e}"))
+        })?;
     pool.install(|| work.into_par_iter().map(search_one).collect())
 }
 

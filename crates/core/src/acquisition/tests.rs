@@ -2,11 +2,23 @@ use super::*;
 use crate::synth::{synthesize, ToneSatellite, ToneSignalConfig};
 
 fn satellite(prn: u8, doppler_hz: f64, code_phase_chips: f64, cn0_dbhz: f64) -> ToneSatellite {
-    ToneSatellite { prn, doppler_hz, code_phase_chips, cn0_dbhz, carrier_phase_rad: 0.7, with_data: true }
+    ToneSatellite {
+        prn,
+        doppler_hz,
+        code_phase_chips,
+        cn0_dbhz,
+        carrier_phase_rad: 0.7,
+        with_data: true,
+    }
 }
 
 fn signal(sats: &[ToneSatellite], fs_hz: f64, ms: usize, seed: u64) -> Vec<Complex32> {
-    let config = ToneSignalConfig { fs_hz, if_hz: 0.42e6, noise_sigma: 1.0, seed };
+    let config = ToneSignalConfig {
+        fs_hz,
+        if_hz: 0.42e6,
+        noise_sigma: 1.0,
+        seed,
+    };
     synthesize(sats, &config, 0, (fs_hz * ms as f64 * 1e-3) as usize + 10).unwrap()
 }
 
@@ -26,13 +38,28 @@ fn finds_every_satellite_at_45_dbhz() {
     for result in &results {
         match sats.iter().find(|s| s.prn == result.prn) {
             Some(truth) => {
-                assert!(result.detected, "PRN {} not detected: {result:?}", result.prn);
-                assert!((result.doppler_hz - truth.doppler_hz).abs() < 250.0, "{result:?}");
+                assert!(
+                    result.detected,
+                    "PRN {} not detected: {result:?}",
+                    result.prn
+                );
+                assert!(
+                    (result.doppler_hz - truth.doppler_hz).abs() < 250.0,
+                    "{result:?}"
+                );
                 let chip_error = (result.code_phase_chips - truth.code_phase_chips + 511.5)
                     .rem_euclid(1023.0)
                     - 511.5;
-                assert!(chip_error.abs() * fs / 1.023e6 < 1.0, "PRN {} code error {chip_error}", truth.prn);
-                assert!((result.cn0_dbhz - 45.0).abs() < 3.0, "C/N0 {}", result.cn0_dbhz);
+                assert!(
+                    chip_error.abs() * fs / 1.023e6 < 1.0,
+                    "PRN {} code error {chip_error}",
+                    truth.prn
+                );
+                assert!(
+                    (result.cn0_dbhz - 45.0).abs() < 3.0,
+                    "C/N0 {}",
+                    result.cn0_dbhz
+                );
             }
             None => assert!(!result.detected, "false detection {result:?}"),
         }
@@ -48,7 +75,11 @@ fn long_coherent_search_at_non_integer_rate_and_code_doppler() {
         let mut sats = sats.clone();
         sats[0].with_data = false;
         let samples = signal(&sats, fs, 100, 5);
-        let config = AcquisitionConfig { coherent_ms: 10, noncoherent: 10, ..Default::default() };
+        let config = AcquisitionConfig {
+            coherent_ms: 10,
+            noncoherent: 10,
+            ..Default::default()
+        };
         let space = SearchSpace {
             prn: 7,
             doppler_center_hz: 7000.0,
@@ -58,9 +89,16 @@ fn long_coherent_search_at_non_integer_rate_and_code_doppler() {
         };
         let result = &acquire(&samples, fs, 0.42e6, &[space], &config).unwrap()[0];
         assert!(result.detected, "fs {fs}: {result:?}");
-        assert!((result.doppler_hz - 7321.0).abs() < 25.0, "fs {fs}: {}", result.doppler_hz);
+        assert!(
+            (result.doppler_hz - 7321.0).abs() < 25.0,
+            "fs {fs}: {}",
+            result.doppler_hz
+        );
         let chip_error = result.code_phase_chips - 300.0;
-        assert!(chip_error.abs() < 1.023e6 / fs, "fs {fs}: code error {chip_error} chips");
+        assert!(
+            chip_error.abs() < 1.023e6 / fs,
+            "fs {fs}: code error {chip_error} chips"
+        );
     }
 }
 
@@ -77,7 +115,10 @@ fn assisted_window_restricts_the_search() {
         code_center_chips: Some(195.0),
         code_halfwidth_chips: 10.0,
     };
-    let outside = SearchSpace { code_center_chips: Some(600.0), ..inside.clone() };
+    let outside = SearchSpace {
+        code_center_chips: Some(600.0),
+        ..inside.clone()
+    };
     let results = acquire(&samples, fs, 0.42e6, &[inside.clone(), outside], &config).unwrap();
     assert!(results[0].detected);
     assert!((results[0].code_phase_chips - 200.0).abs() < 0.3);
@@ -94,19 +135,37 @@ fn noise_metric_follows_the_gamma_law() {
     // (about 4.9 samples per chip), so the tolerance is loose (10 %) but still rejects K = 1 or
     // a missing non-coherent sum (variance 1 instead of 0.1).
     let fs = 5e6;
-    let config = AcquisitionConfig { keep_surface: true, ..Default::default() };
+    let config = AcquisitionConfig {
+        keep_surface: true,
+        ..Default::default()
+    };
     let mut variances = Vec::new();
     for seed in 0..4 {
         let samples = signal(&[], fs, 10, 100 + seed);
-        let result = &acquire(&samples, fs, 0.0, &[SearchSpace::cold(1, 10_000.0)], &config).unwrap()[0];
-        let mean: f64 = result.surface.iter().map(|&v| v as f64).sum::<f64>() / result.surface.len() as f64;
-        let var: f64 = result.surface.iter().map(|&v| (v as f64 / mean - 1.0).powi(2)).sum::<f64>()
+        let result = &acquire(
+            &samples,
+            fs,
+            0.0,
+            &[SearchSpace::cold(1, 10_000.0)],
+            &config,
+        )
+        .unwrap()[0];
+        let mean: f64 =
+            result.surface.iter().map(|&v| v as f64).sum::<f64>() / result.surface.len() as f64;
+        let var: f64 = result
+            .surface
+            .iter()
+            .map(|&v| (v as f64 / mean - 1.0).powi(2))
+            .sum::<f64>()
             / result.surface.len() as f64;
         variances.push(var);
         assert!(!result.detected || result.metric > result.threshold);
     }
     let mean_var = variances.iter().sum::<f64>() / variances.len() as f64;
-    assert!((mean_var - 0.1).abs() < 0.01, "variance of the normalized metric {mean_var}");
+    assert!(
+        (mean_var - 0.1).abs() < 0.01,
+        "variance of the normalized metric {mean_var}"
+    );
 }
 
 #[test]
@@ -114,14 +173,30 @@ fn rejects_bad_configuration() {
     let samples = vec![Complex32::new(0.0, 0.0); 1000];
     let config = AcquisitionConfig::default();
     let err = acquire(&samples, 5e6, 0.0, &[SearchSpace::cold(1, 1000.0)], &config).unwrap_err();
-    assert_eq!(err, AcquisitionError::NotEnoughSamples { needed: 50_000, available: 1000 });
-    let bad = AcquisitionConfig { coherent_ms: 11, ..Default::default() };
+    assert_eq!(
+        err,
+        AcquisitionError::NotEnoughSamples {
+            needed: 50_000,
+            available: 1000
+        }
+    );
+    let bad = AcquisitionConfig {
+        coherent_ms: 11,
+        ..Default::default()
+    };
     assert!(matches!(
         acquire(&samples, 5e6, 0.0, &[SearchSpace::cold(1, 1000.0)], &bad),
         Err(AcquisitionError::InvalidConfig(_))
     ));
     assert_eq!(
-        acquire(&samples, 5e6, 0.0, &[SearchSpace::cold(40, 1000.0)], &config).unwrap_err(),
+        acquire(
+            &samples,
+            5e6,
+            0.0,
+            &[SearchSpace::cold(40, 1000.0)],
+            &config
+        )
+        .unwrap_err(),
         AcquisitionError::InvalidPrn(40)
     );
 }

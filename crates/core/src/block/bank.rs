@@ -31,7 +31,8 @@ pub struct PeriodCorrelations {
 /// that delay sees −60 dB of the signal whatever the fractional alignment (a Gold code's other
 /// values, ±63/1023 and −65/1023, are only −24 dB down). The shifts nearest 1/3 and 2/3 of the code.
 pub fn quiet_shifts(prn: u8) -> Result<[usize; 2], String> {
-    static CACHE: [std::sync::OnceLock<Result<[usize; 2], String>>; 38] = [const { std::sync::OnceLock::new() }; 38];
+    static CACHE: [std::sync::OnceLock<Result<[usize; 2], String>>; 38] =
+        [const { std::sync::OnceLock::new() }; 38];
     match CACHE.get(prn as usize) {
         Some(cell) => cell.get_or_init(|| find_quiet_shifts(prn)).clone(),
         None => Err(format!("no C/A code for PRN {prn}")),
@@ -41,12 +42,22 @@ pub fn quiet_shifts(prn: u8) -> Result<[usize; 2], String> {
 fn find_quiet_shifts(prn: u8) -> Result<[usize; 2], String> {
     let code = ca_code(prn).ok_or_else(|| format!("no C/A code for PRN {prn}"))?;
     let n = CA_CODE_LENGTH;
-    let autocorrelation: Vec<i32> = (0..n).map(|k| (0..n).map(|i| code[i] as i32 * code[(i + k) % n] as i32).sum()).collect();
-    let quiet: Vec<usize> = (2..n - 1).filter(|&k| (k - 1..=k + 1).all(|j| autocorrelation[j] == -1)).collect();
+    let autocorrelation: Vec<i32> = (0..n)
+        .map(|k| {
+            (0..n)
+                .map(|i| code[i] as i32 * code[(i + k) % n] as i32)
+                .sum()
+        })
+        .collect();
+    let quiet: Vec<usize> = (2..n - 1)
+        .filter(|&k| (k - 1..=k + 1).all(|j| autocorrelation[j] == -1))
+        .collect();
     let nearest = |target: usize| quiet.iter().copied().min_by_key(|&k| k.abs_diff(target));
     match (nearest(n / 3), nearest(2 * n / 3)) {
         (Some(a), Some(b)) if a != b => Ok([a, b]),
-        _ => Err(format!("PRN {prn}: no two code delays with a quiet autocorrelation")),
+        _ => Err(format!(
+            "PRN {prn}: no two code delays with a quiet autocorrelation"
+        )),
     }
 }
 
@@ -58,7 +69,11 @@ fn code_table(prn: u8) -> Result<Box<[f32; TABLE]>, String> {
     let mut chip = CA_CODE_LENGTH - PAD;
     for value in table.iter_mut() {
         *value = code[chip] as f32;
-        chip = if chip + 1 == CA_CODE_LENGTH { 0 } else { chip + 1 };
+        chip = if chip + 1 == CA_CODE_LENGTH {
+            0
+        } else {
+            chip + 1
+        };
     }
     Ok(table)
 }
@@ -106,8 +121,22 @@ pub fn correlate_periods<T: IqSample>(
     end_sample: u64,
     comb: &CodeComb,
 ) -> Result<Vec<PeriodCorrelations>, String> {
-    let job = Job { prn, segments, end_sample, streams: (0..streams.len()).collect(), if_hz };
-    let mut outs = correlate_jobs(streams, first_sample, fs_hz, &[job], comb.step_chips, comb.steps_per_side, &[comb.noise_shifts])?;
+    let job = Job {
+        prn,
+        segments,
+        end_sample,
+        streams: (0..streams.len()).collect(),
+        if_hz,
+    };
+    let mut outs = correlate_jobs(
+        streams,
+        first_sample,
+        fs_hz,
+        &[job],
+        comb.step_chips,
+        comb.steps_per_side,
+        &[comb.noise_shifts],
+    )?;
     Ok(outs.pop().unwrap_or_default())
 }
 
@@ -126,39 +155,72 @@ pub fn correlate_jobs<T: IqSample>(
     noise_shifts: &[[usize; 2]],
 ) -> Result<Vec<Vec<PeriodCorrelations>>, String> {
     if !(fs_hz > 0.0) {
-        return Err(format!("the sampling rate must be positive, not {fs_hz} Hz"));
+        return Err(format!(
+            "the sampling rate must be positive, not {fs_hz} Hz"
+        ));
     }
     let count = streams.first().map_or(0, |s| s.len());
     if streams.iter().any(|s| s.len() != count) {
         return Err("the streams must hold the same samples (equal lengths)".into());
     }
     if noise_shifts.len() != jobs.len() {
-        return Err(format!("{} jobs but {} pairs of noise shifts", jobs.len(), noise_shifts.len()));
+        return Err(format!(
+            "{} jobs but {} pairs of noise shifts",
+            jobs.len(),
+            noise_shifts.len()
+        ));
     }
     if streams.len() > MAX_STREAMS {
-        return Err(format!("at most {MAX_STREAMS} streams, not {}", streams.len()));
+        return Err(format!(
+            "at most {MAX_STREAMS} streams, not {}",
+            streams.len()
+        ));
     }
     let mut tables = Vec::with_capacity(jobs.len());
     for (job, &shifts) in jobs.iter().zip(noise_shifts) {
-        let distinct = job.streams.iter().enumerate().all(|(i, s)| !job.streams[..i].contains(s));
+        let distinct = job
+            .streams
+            .iter()
+            .enumerate()
+            .all(|(i, s)| !job.streams[..i].contains(s));
         if !distinct || job.streams.iter().any(|&s| s >= streams.len()) {
-            return Err(format!("PRN {}: the job's streams {:?} must be distinct streams of the {}", job.prn, job.streams, streams.len()));
+            return Err(format!(
+                "PRN {}: the job's streams {:?} must be distinct streams of the {}",
+                job.prn,
+                job.streams,
+                streams.len()
+            ));
         }
         check_segments(job.segments, job.end_sample, fs_hz, job.if_hz)?;
-        let comb = CodeComb { step_chips, steps_per_side, noise_shifts: shifts };
+        let comb = CodeComb {
+            step_chips,
+            steps_per_side,
+            noise_shifts: shifts,
+        };
         tables.push((ChipTables::new(&*code_table(job.prn)?, &comb), comb));
     }
     let mut if_hz: Vec<Option<f64>> = vec![None; streams.len()];
     for job in jobs {
         for &s in &job.streams {
             match if_hz[s] {
-                Some(f) if f != job.if_hz => return Err(format!("stream {s} has the IF {f} Hz for one job and {} Hz for PRN {}", job.if_hz, job.prn)),
+                Some(f) if f != job.if_hz => {
+                    return Err(format!(
+                        "stream {s} has the IF {f} Hz for one job and {} Hz for PRN {}",
+                        job.if_hz, job.prn
+                    ))
+                }
                 _ => if_hz[s] = Some(job.if_hz),
             }
         }
     }
-    let mixes = Mixes { cycles_per_sample: if_hz.iter().map(|f| f.unwrap_or(0.0) / fs_hz).collect(), used: if_hz.iter().map(|f| f.is_some()).collect() };
-    let mut outs: Vec<Vec<PeriodCorrelations>> = jobs.iter().map(|job| vec![PeriodCorrelations::default(); job.streams.len()]).collect();
+    let mixes = Mixes {
+        cycles_per_sample: if_hz.iter().map(|f| f.unwrap_or(0.0) / fs_hz).collect(),
+        used: if_hz.iter().map(|f| f.is_some()).collect(),
+    };
+    let mut outs: Vec<Vec<PeriodCorrelations>> = jobs
+        .iter()
+        .map(|job| vec![PeriodCorrelations::default(); job.streams.len()])
+        .collect();
     if count == 0 {
         return Ok(outs);
     }
@@ -166,26 +228,60 @@ pub fn correlate_jobs<T: IqSample>(
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the features the function is compiled for were just detected.
-            unsafe { run_jobs_avx2(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs) };
+            unsafe {
+                run_jobs_avx2(
+                    streams,
+                    first_sample,
+                    fs_hz,
+                    jobs,
+                    &tables,
+                    &mixes,
+                    &mut outs,
+                )
+            };
             return Ok(outs);
         }
     }
     // SAFETY: the plain path needs no processor feature.
-    unsafe { run_jobs::<T, false>(streams, first_sample, fs_hz, jobs, &tables, &mixes, &mut outs) };
+    unsafe {
+        run_jobs::<T, false>(
+            streams,
+            first_sample,
+            fs_hz,
+            jobs,
+            &tables,
+            &mixes,
+            &mut outs,
+        )
+    };
     Ok(outs)
 }
 
-fn check_segments(segments: &[ReplicaSegment], end_sample: u64, fs_hz: f64, if_hz: f64) -> Result<(), String> {
+fn check_segments(
+    segments: &[ReplicaSegment],
+    end_sample: u64,
+    fs_hz: f64,
+    if_hz: f64,
+) -> Result<(), String> {
     if !if_hz.is_finite() {
         return Err(format!("the IF must be finite, not {if_hz} Hz"));
     }
     for (i, segment) in segments.iter().enumerate() {
-        let segment_end = segments.get(i + 1).map_or(end_sample, |next| next.start_sample);
+        let segment_end = segments
+            .get(i + 1)
+            .map_or(end_sample, |next| next.start_sample);
         if segment_end < segment.start_sample {
-            return Err(format!("replica segments must be in ascending order (segment {i})"));
+            return Err(format!(
+                "replica segments must be in ascending order (segment {i})"
+            ));
         }
-        if !(segment.code_rate_cps > 0.0 && segment.code_phase_chips.is_finite() && segment.carrier_freq_hz.is_finite()) {
-            return Err(format!("replica segment {i} has an invalid code rate or phase"));
+        if !(segment.code_rate_cps > 0.0
+            && segment.code_phase_chips.is_finite()
+            && segment.carrier_freq_hz.is_finite())
+        {
+            return Err(format!(
+                "replica segment {i} has an invalid code rate or phase"
+            ));
         }
         if segment.code_rate_cps >= fs_hz {
             return Err(format!("the sampling rate {fs_hz} Hz must exceed the code rate ({} chips/s of segment {i})", segment.code_rate_cps));
@@ -216,8 +312,15 @@ impl Mixes {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_jobs_avx2<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
-                        mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
+unsafe fn run_jobs_avx2<T: IqSample>(
+    streams: &[&[T]],
+    first_sample: u64,
+    fs_hz: f64,
+    jobs: &[Job],
+    tables: &[(ChipTables, CodeComb)],
+    mixes: &Mixes,
+    outs: &mut [Vec<PeriodCorrelations>],
+) {
     // SAFETY: the caller has checked the features this function is compiled for.
     unsafe { run_jobs::<T, true>(streams, first_sample, fs_hz, jobs, tables, mixes, outs) };
 }
@@ -230,10 +333,28 @@ unsafe fn run_jobs_avx2<T: IqSample>(streams: &[&[T]], first_sample: u64, fs_hz:
 /// # Safety
 /// With `AVX2`, the processor must have AVX2 and FMA.
 #[inline(always)]
-unsafe fn run_jobs<T: IqSample, const AVX2: bool>(streams: &[&[T]], first_sample: u64, fs_hz: f64, jobs: &[Job], tables: &[(ChipTables, CodeComb)],
-                     mixes: &Mixes, outs: &mut [Vec<PeriodCorrelations>]) {
+unsafe fn run_jobs<T: IqSample, const AVX2: bool>(
+    streams: &[&[T]],
+    first_sample: u64,
+    fs_hz: f64,
+    jobs: &[Job],
+    tables: &[(ChipTables, CodeComb)],
+    mixes: &Mixes,
+    outs: &mut [Vec<PeriodCorrelations>],
+) {
     let stream_end = first_sample + streams[0].len() as u64;
-    let mut cursors: Vec<Cursor> = jobs.iter().map(|job| Cursor::new(job.segments, job.end_sample, fs_hz, first_sample, stream_end)).collect();
+    let mut cursors: Vec<Cursor> = jobs
+        .iter()
+        .map(|job| {
+            Cursor::new(
+                job.segments,
+                job.end_sample,
+                fs_hz,
+                first_sample,
+                stream_end,
+            )
+        })
+        .collect();
     let pairs = streams.len().div_ceil(2);
     let mut sums: Vec<PairSums> = vec![PairSums::default(); pairs];
     let mut work = PeriodWork::default();
@@ -270,9 +391,22 @@ unsafe fn run_jobs<T: IqSample, const AVX2: bool>(streams: &[&[T]], first_sample
                     break;
                 }
                 // SAFETY: as for this function.
-                unsafe { process_period::<AVX2>(&mut work, &sums, &jobs[j].streams, base, &period, mixes, comb, chips, &mut outs[j]) };
+                unsafe {
+                    process_period::<AVX2>(
+                        &mut work,
+                        &sums,
+                        &jobs[j].streams,
+                        base,
+                        &period,
+                        mixes,
+                        comb,
+                        chips,
+                        &mut outs[j],
+                    )
+                };
                 for out in outs[j].iter_mut() {
-                    out.epoch_sample.push(period.pos as f64 - period.phase / period.step);
+                    out.epoch_sample
+                        .push(period.pos as f64 - period.phase / period.step);
                     out.samples.push(period.n as u32);
                 }
                 cursor.advance(&period);
@@ -315,8 +449,22 @@ struct Cursor<'a> {
 }
 
 impl<'a> Cursor<'a> {
-    fn new(segments: &'a [ReplicaSegment], end_sample: u64, fs_hz: f64, first_sample: u64, stream_end: u64) -> Self {
-        Cursor { segments, end_sample, fs_hz, first_sample, stream_end, segment: 0, at: None }
+    fn new(
+        segments: &'a [ReplicaSegment],
+        end_sample: u64,
+        fs_hz: f64,
+        first_sample: u64,
+        stream_end: u64,
+    ) -> Self {
+        Cursor {
+            segments,
+            end_sample,
+            fs_hz,
+            first_sample,
+            stream_end,
+            segment: 0,
+            at: None,
+        }
     }
 
     /// The next period, or None when the segments or the samples end.
@@ -325,7 +473,10 @@ impl<'a> Cursor<'a> {
         let length = CA_CODE_LENGTH as f64;
         loop {
             let segment = self.segments.get(self.segment)?;
-            let segment_end = self.segments.get(self.segment + 1).map_or(self.end_sample, |next| next.start_sample);
+            let segment_end = self
+                .segments
+                .get(self.segment + 1)
+                .map_or(self.end_sample, |next| next.start_sample);
             let step = segment.code_rate_cps / self.fs_hz;
             let (mut pos, mut phase) = match self.at {
                 Some(at) => at,
@@ -349,8 +500,16 @@ impl<'a> Cursor<'a> {
                 if pos >= self.first_sample {
                     self.at = Some((pos, phase));
                     let carrier_step = segment.carrier_freq_hz / self.fs_hz;
-                    let cycles = segment.carrier_cycles + (pos - segment.start_sample) as f64 * carrier_step;
-                    return Some(Period { pos, n, phase, step, start_cycles: fraction(cycles), carrier_step });
+                    let cycles =
+                        segment.carrier_cycles + (pos - segment.start_sample) as f64 * carrier_step;
+                    return Some(Period {
+                        pos,
+                        n,
+                        phase,
+                        step,
+                        start_cycles: fraction(cycles),
+                        carrier_step,
+                    });
                 }
                 pos += n;
                 phase += n as f64 * step - length;
@@ -363,7 +522,10 @@ impl<'a> Cursor<'a> {
     /// Step past `period` (the one `peek` returned).
     #[inline(always)]
     fn advance(&mut self, period: &Period) {
-        self.at = Some((period.pos + period.n, period.phase + period.n as f64 * period.step - CA_CODE_LENGTH as f64));
+        self.at = Some((
+            period.pos + period.n,
+            period.phase + period.n as f64 * period.step - CA_CODE_LENGTH as f64,
+        ));
     }
 }
 
@@ -391,16 +553,26 @@ impl ChipTables {
     fn new(table: &[f32; TABLE], comb: &CodeComb) -> Self {
         let [shift_a, shift_b] = comb.noise_shifts;
         let at = |m: usize| table[(m + PAD) & MASK];
-        let chips = |shift: usize| -> Vec<f32> { (0..CA_CODE_LENGTH).map(|m| at(m + shift)).collect() };
-        let transitions: Vec<(u32, bool)> = (1..CA_CODE_LENGTH).filter(|&m| at(m - 1) != at(m)).map(|m| (m as u32, at(m - 1) < at(m))).collect();
+        let chips =
+            |shift: usize| -> Vec<f32> { (0..CA_CODE_LENGTH).map(|m| at(m + shift)).collect() };
+        let transitions: Vec<(u32, bool)> = (1..CA_CODE_LENGTH)
+            .filter(|&m| at(m - 1) != at(m))
+            .map(|m| (m as u32, at(m - 1) < at(m)))
+            .collect();
         let half = comb.steps_per_side as u32 + 1;
         ChipTables {
             prompt: chips(0),
             noise_a: chips(shift_a),
             noise_b: chips(shift_b),
             transition_chips: transitions.iter().map(|&(m, _)| m as f64).collect(),
-            later_offsets: transitions.iter().map(|&(_, negative)| if negative { half } else { 0 }).collect(),
-            earlier_offsets: transitions.iter().map(|&(_, negative)| if negative { 0 } else { half }).collect(),
+            later_offsets: transitions
+                .iter()
+                .map(|&(_, negative)| if negative { half } else { 0 })
+                .collect(),
+            earlier_offsets: transitions
+                .iter()
+                .map(|&(_, negative)| if negative { 0 } else { half })
+                .collect(),
             transitions,
             wrap: at(CA_CODE_LENGTH - 1) - at(0),
         }
@@ -421,7 +593,12 @@ struct CombBins {
 impl CombBins {
     fn new(comb: &CodeComb) -> Self {
         let sides = comb.steps_per_side;
-        CombBins { inv_s: 1.0 / comb.step_chips, span: sides as f64 * comb.step_chips, last_bin: sides.max(1) as f64 - 1.0, sides }
+        CombBins {
+            inv_s: 1.0 / comb.step_chips,
+            span: sides as f64 * comb.step_chips,
+            last_bin: sides.max(1) as f64 - 1.0,
+            sides,
+        }
     }
 
     /// The bin of a fraction u ≥ 0 below the span (clamped to the last bin, so that any u ≥ 0 gives
@@ -457,7 +634,14 @@ struct GeometryOut<'a> {
 
 impl Geometry {
     fn new(origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb) -> Self {
-        Geometry { origin: origin as u32, n: n as f64, phase, step, inv_step: 1.0 / step, bins: CombBins::new(comb) }
+        Geometry {
+            origin: origin as u32,
+            n: n as f64,
+            phase,
+            step,
+            inv_step: 1.0 / step,
+            bins: CombBins::new(comb),
+        }
     }
 
     /// Boundary m: chip m covers samples bounds[m]..bounds[m + 1], from the first sample whose code
@@ -471,28 +655,48 @@ impl Geometry {
         let bins = self.bins;
         let bin = |u: f64, offset: u32| -> u32 {
             let next = ((u + self.step < bins.span) as u32) << 16;
-            if u < bins.span { (bins.bin(u) as u32 + offset) | next } else { bins.sides as u32 }
+            if u < bins.span {
+                (bins.bin(u) as u32 + offset) | next
+            } else {
+                bins.sides as u32
+            }
         };
         // The first sample of chip m and its fraction (the same operations for every boundary and
         // every transition, so the same values).
-        let first = |chip: f64| ((chip - self.phase) * self.inv_step).ceil().clamp(0.0, self.n);
+        let first = |chip: f64| {
+            ((chip - self.phase) * self.inv_step)
+                .ceil()
+                .clamp(0.0, self.n)
+        };
         // SAFETY: clamped to [0, n], and n < 2^31 (a code period of samples).
         let bound = |first: f64| self.origin + unsafe { first.to_int_unchecked::<i32>() } as u32;
         let fraction = |first: f64, chip: f64| (self.phase + first * self.step - chip).max(0.0);
         // Two loops, each of which compiles to vector instructions.
-        for (m, (b, u)) in out.bounds.iter_mut().zip(out.fractions.iter_mut()).enumerate() {
+        for (m, (b, u)) in out
+            .bounds
+            .iter_mut()
+            .zip(out.fractions.iter_mut())
+            .enumerate()
+        {
             let chip = m as i32 as f64;
             let f = first(chip);
             (*b, *u) = (bound(f), fraction(f, chip));
         }
         out.bounds[CA_CODE_LENGTH] = self.origin + self.n as u32;
-        out.fractions[CA_CODE_LENGTH] = (self.phase + self.n * self.step - CA_CODE_LENGTH as f64).max(0.0);
+        out.fractions[CA_CODE_LENGTH] =
+            (self.phase + self.n * self.step - CA_CODE_LENGTH as f64).max(0.0);
         if bins.sides == 0 {
             return;
         }
         let slots = out.later_slots.iter_mut().zip(out.earlier_slots.iter_mut());
         let per_transition = out.transition_bounds.iter_mut().zip(slots);
-        for ((b, (later, earlier)), (&chip, (&later_offset, &earlier_offset))) in per_transition.zip(transition_chips.iter().zip(offsets[0].iter().zip(offsets[1]))) {
+        for ((b, (later, earlier)), (&chip, (&later_offset, &earlier_offset))) in per_transition
+            .zip(
+                transition_chips
+                    .iter()
+                    .zip(offsets[0].iter().zip(offsets[1])),
+            )
+        {
             let f = first(chip);
             let u = fraction(f, chip);
             *b = bound(f);
@@ -500,7 +704,6 @@ impl Geometry {
             *earlier = bin(self.step - u, earlier_offset);
         }
     }
-
 }
 
 /// The code geometry of one period, shared by the streams, and the work buffers of a pair of streams.
@@ -546,7 +749,15 @@ impl PeriodWork {
     /// sample (below 1): the chip bounds, the fractions, and the bins of the first samples on either
     /// side of each boundary for `comb`.
     #[inline(always)]
-    fn set_geometry(&mut self, origin: usize, n: usize, phase: f64, step: f64, comb: &CodeComb, chips: &ChipTables) {
+    fn set_geometry(
+        &mut self,
+        origin: usize,
+        n: usize,
+        phase: f64,
+        step: f64,
+        comb: &CodeComb,
+        chips: &ChipTables,
+    ) {
         const BOUNDS: usize = CA_CODE_LENGTH + 1;
         let transitions = chips.transitions.len();
         self.bounds.resize(BOUNDS, 0);
@@ -562,7 +773,10 @@ impl PeriodWork {
             later_slots: &mut self.later_slots[..transitions],
             earlier_slots: &mut self.earlier_slots[..transitions],
         };
-        let offsets = [&chips.later_offsets[..transitions], &chips.earlier_offsets[..transitions]];
+        let offsets = [
+            &chips.later_offsets[..transitions],
+            &chips.earlier_offsets[..transitions],
+        ];
         geometry.fill(&chips.transition_chips[..transitions], offsets, out);
     }
 
@@ -572,10 +786,25 @@ impl PeriodWork {
     /// ρ_m = exp(−j2π·r(c_m)), r the replica's carrier phase less the mixing phase, c_m the centre of
     /// chip m, (m + 0.5 − phase)/step samples from pos.
     #[inline(always)]
-    fn set_phasors(&mut self, pos: u64, phase: f64, step: f64, start_cycles: f64, carrier_step: f64, mix: [f64; 2]) {
+    fn set_phasors(
+        &mut self,
+        pos: u64,
+        phase: f64,
+        step: f64,
+        start_cycles: f64,
+        carrier_step: f64,
+        mix: [f64; 2],
+    ) {
         let residual = mix.map(|mix| carrier_step - mix);
-        let start = [0, 1].map(|s| start_cycles - fraction(pos as f64 * mix[s]) + (0.5 - phase) / step * residual[s]);
-        chip_phasors(start, residual.map(|r| r / step), CA_CODE_LENGTH, &mut self.phasors);
+        let start = [0, 1].map(|s| {
+            start_cycles - fraction(pos as f64 * mix[s]) + (0.5 - phase) / step * residual[s]
+        });
+        chip_phasors(
+            start,
+            residual.map(|r| r / step),
+            CA_CODE_LENGTH,
+            &mut self.phasors,
+        );
     }
 
     /// Fill the later and earlier bins of a pair of streams from its sums (after `set_geometry` and
@@ -584,7 +813,13 @@ impl PeriodWork {
     /// # Safety
     /// With `AVX2`, the processor must have AVX2.
     #[inline(always)]
-    unsafe fn fill_bins<const AVX2: bool>(&mut self, sums: &PairSums, step: f64, comb: &CodeComb, chips: &ChipTables) {
+    unsafe fn fill_bins<const AVX2: bool>(
+        &mut self,
+        sums: &PairSums,
+        step: f64,
+        comb: &CodeComb,
+        chips: &ChipTables,
+    ) {
         let sides = comb.steps_per_side;
         let half = sides + 1;
         let zero = [Complex32::new(0.0, 0.0); 2];
@@ -598,11 +833,21 @@ impl PeriodWork {
         let bins = CombBins::new(comb);
         let span = bins.span;
         let n = sums.len();
-        assert!(self.bounds.len() == CA_CODE_LENGTH + 1 && self.fractions.len() == CA_CODE_LENGTH + 1 && step < 1.0 && span < 1.0);
+        assert!(
+            self.bounds.len() == CA_CODE_LENGTH + 1
+                && self.fractions.len() == CA_CODE_LENGTH + 1
+                && step < 1.0
+                && span < 1.0
+        );
         assert!(self.phasors.len() == CA_CODE_LENGTH && self.bounds[CA_CODE_LENGTH] as usize <= n);
-        let (later, earlier, phasors) = (&mut self.later[..], &mut self.earlier[..], &self.phasors[..]);
+        let (later, earlier, phasors) = (
+            &mut self.later[..],
+            &mut self.earlier[..],
+            &self.phasors[..],
+        );
         // bin += ρ·y for both streams.
-        let add = |bin: &mut [Complex32; 2], rho: &ChipPhasor, y: [Complex32; 2]| rho.add_turned(bin, y);
+        let add =
+            |bin: &mut [Complex32; 2], rho: &ChipPhasor, y: [Complex32; 2]| rho.add_turned(bin, y);
         let bin = |u: f64| bins.bin(u);
         let (bounds, fractions) = (&self.bounds[..], &self.fractions[..]);
         // Boundaries 1..=1022: sample b_m + t of chip m (later side, fraction u_m + t·step) and sample
@@ -614,17 +859,28 @@ impl PeriodWork {
         // b_0 < b_m < b_1023 ≤ n; a sample whose fraction (or 1 − fraction) is below span < 1 lies
         // inside its chip, so the later side reads samples up to b_{m+1} − 1 < n and the earlier side
         // down to b_{m−1} ≥ 0; chips m − 1 and m are < 1023; slots are < 2·half.
-        let (mut later_next, mut earlier_next) = (std::mem::take(&mut self.later_list), std::mem::take(&mut self.earlier_list));
+        let (mut later_next, mut earlier_next) = (
+            std::mem::take(&mut self.later_list),
+            std::mem::take(&mut self.earlier_list),
+        );
         later_next.resize(chips.transitions.len(), (0, 0));
         earlier_next.resize(chips.transitions.len(), (0, 0));
         let (mut later_count, mut earlier_count) = (0usize, 0usize);
         let count = chips.transitions.len();
-        let per_transition = (&self.transition_bounds[..count], &self.later_slots[..count], &self.earlier_slots[..count]);
+        let per_transition = (
+            &self.transition_bounds[..count],
+            &self.later_slots[..count],
+            &self.earlier_slots[..count],
+        );
         for (e, &(m, negative)) in chips.transitions.iter().enumerate() {
             let m = m as usize;
             // SAFETY: e < count, the length of each.
             let (b, later_slot, earlier_slot) = unsafe {
-                (*per_transition.0.get_unchecked(e) as usize, *per_transition.1.get_unchecked(e), *per_transition.2.get_unchecked(e))
+                (
+                    *per_transition.0.get_unchecked(e) as usize,
+                    *per_transition.1.get_unchecked(e),
+                    *per_transition.2.get_unchecked(e),
+                )
             };
             unsafe {
                 *later_next.get_unchecked_mut(later_count) = (m as u32, negative as u32);
@@ -632,11 +888,20 @@ impl PeriodWork {
             }
             later_count += (later_slot >> 16) as usize;
             earlier_count += (earlier_slot >> 16) as usize;
-            let (later_slot, earlier_slot) = ((later_slot & 0xffff) as usize, (earlier_slot & 0xffff) as usize);
+            let (later_slot, earlier_slot) = (
+                (later_slot & 0xffff) as usize,
+                (earlier_slot & 0xffff) as usize,
+            );
             // SAFETY: as above; with AVX2 the caller has checked the processor (`run_jobs`).
             unsafe {
                 let (before, after) = (phasors.get_unchecked(m - 1), phasors.get_unchecked(m));
-                sums.add_edges::<AVX2>(b, before, after, earlier.get_unchecked_mut(earlier_slot), later.get_unchecked_mut(later_slot));
+                sums.add_edges::<AVX2>(
+                    b,
+                    before,
+                    after,
+                    earlier.get_unchecked_mut(earlier_slot),
+                    later.get_unchecked_mut(later_slot),
+                );
             }
         }
         let mut t = 1;
@@ -645,10 +910,19 @@ impl PeriodWork {
             let mut kept = 0;
             for e in 0..later_count {
                 let (m, negative) = unsafe { *later_next.get_unchecked(e) };
-                let (b, u) = unsafe { (*bounds.get_unchecked(m as usize) as usize, *fractions.get_unchecked(m as usize)) };
+                let (b, u) = unsafe {
+                    (
+                        *bounds.get_unchecked(m as usize) as usize,
+                        *fractions.get_unchecked(m as usize),
+                    )
+                };
                 let up = u + shift;
                 unsafe {
-                    add(later.get_unchecked_mut(bin(up) + negative as usize * half), phasors.get_unchecked(m as usize), sums.sample_unchecked(b + t));
+                    add(
+                        later.get_unchecked_mut(bin(up) + negative as usize * half),
+                        phasors.get_unchecked(m as usize),
+                        sums.sample_unchecked(b + t),
+                    );
                     *later_next.get_unchecked_mut(kept) = (m, negative);
                 }
                 kept += (up + step < span) as usize;
@@ -657,11 +931,19 @@ impl PeriodWork {
             let mut kept = 0;
             for e in 0..earlier_count {
                 let (m, negative) = unsafe { *earlier_next.get_unchecked(e) };
-                let (b, u) = unsafe { (*bounds.get_unchecked(m as usize) as usize, *fractions.get_unchecked(m as usize)) };
+                let (b, u) = unsafe {
+                    (
+                        *bounds.get_unchecked(m as usize) as usize,
+                        *fractions.get_unchecked(m as usize),
+                    )
+                };
                 let down = step - u + shift;
                 unsafe {
-                    add(earlier.get_unchecked_mut(bin(down) + (negative == 0) as usize * half), phasors.get_unchecked(m as usize - 1),
-                        sums.sample_unchecked(b - 1 - t));
+                    add(
+                        earlier.get_unchecked_mut(bin(down) + (negative == 0) as usize * half),
+                        phasors.get_unchecked(m as usize - 1),
+                        sums.sample_unchecked(b - 1 - t),
+                    );
                     *earlier_next.get_unchecked_mut(kept) = (m, negative);
                 }
                 kept += (down + step < span) as usize;
@@ -674,13 +956,19 @@ impl PeriodWork {
         // The transition c[1022] → c[0]: the first samples of this period (later side) and its last
         // samples (earlier side).
         if chips.wrap != 0.0 {
-            let (later_slot, earlier_slot) = if chips.wrap < 0.0 { (half, 0) } else { (0, half) };
+            let (later_slot, earlier_slot) = if chips.wrap < 0.0 {
+                (half, 0)
+            } else {
+                (0, half)
+            };
             let (first, end) = (bounds[0] as usize, bounds[CA_CODE_LENGTH] as usize);
             let mut k = first;
             let mut up = fractions[0];
             while up < span && k < end {
                 // SAFETY: k < end ≤ n.
-                add(&mut later[later_slot + bin(up)], &phasors[0], unsafe { sums.sample_unchecked(k) });
+                add(&mut later[later_slot + bin(up)], &phasors[0], unsafe {
+                    sums.sample_unchecked(k)
+                });
                 k += 1;
                 up += step;
             }
@@ -688,7 +976,11 @@ impl PeriodWork {
             let mut down = step - fractions[CA_CODE_LENGTH];
             while down < span && k > first {
                 // SAFETY: first ≤ k − 1 < n.
-                add(&mut earlier[earlier_slot + bin(down)], &phasors[CA_CODE_LENGTH - 1], unsafe { sums.sample_unchecked(k - 1) });
+                add(
+                    &mut earlier[earlier_slot + bin(down)],
+                    &phasors[CA_CODE_LENGTH - 1],
+                    unsafe { sums.sample_unchecked(k - 1) },
+                );
                 k -= 1;
                 down += step;
             }
@@ -698,8 +990,19 @@ impl PeriodWork {
     /// The comb's correlations and the noise correlations of the lanes `lanes` of a pair of streams
     /// (after `fill_bins`), appended to `outs` (one per lane).
     #[inline(always)]
-    fn correlate(&self, sums: &PairSums, comb: &CodeComb, chips: &ChipTables, lanes: &[(usize, usize)], outs: &mut [PeriodCorrelations]) {
-        let correlations = sums.chip_dot3(&self.bounds, &self.phasors, [&chips.prompt, &chips.noise_a, &chips.noise_b]);
+    fn correlate(
+        &self,
+        sums: &PairSums,
+        comb: &CodeComb,
+        chips: &ChipTables,
+        lanes: &[(usize, usize)],
+        outs: &mut [PeriodCorrelations],
+    ) {
+        let correlations = sums.chip_dot3(
+            &self.bounds,
+            &self.phasors,
+            [&chips.prompt, &chips.noise_a, &chips.noise_b],
+        );
         let sides = comb.steps_per_side;
         let half = sides + 1;
         for &(lane, i) in lanes {
@@ -707,7 +1010,8 @@ impl PeriodWork {
             let [prompt, noise_a, noise_b] = correlations[lane];
             // Offsets −sides·s .. −s (earlier replicas), 0, s .. sides·s (later replicas).
             let start = out.values.len();
-            out.values.resize(start + comb.len(), Complex32::new(0.0, 0.0));
+            out.values
+                .resize(start + comb.len(), Complex32::new(0.0, 0.0));
             let row = &mut out.values[start..];
             row[sides] = prompt;
             let (mut up, mut down) = (prompt, prompt);
@@ -730,9 +1034,25 @@ impl PeriodWork {
 /// With `AVX2`, the processor must have AVX2 and FMA.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn process_period<const AVX2: bool>(work: &mut PeriodWork, sums: &[PairSums], job_streams: &[usize], base: u64, period: &Period, mixes: &Mixes,
-                  comb: &CodeComb, chips: &ChipTables, outs: &mut [PeriodCorrelations]) {
-    work.set_geometry((period.pos - base) as usize, period.n as usize, period.phase, period.step, comb, chips);
+unsafe fn process_period<const AVX2: bool>(
+    work: &mut PeriodWork,
+    sums: &[PairSums],
+    job_streams: &[usize],
+    base: u64,
+    period: &Period,
+    mixes: &Mixes,
+    comb: &CodeComb,
+    chips: &ChipTables,
+    outs: &mut [PeriodCorrelations],
+) {
+    work.set_geometry(
+        (period.pos - base) as usize,
+        period.n as usize,
+        period.phase,
+        period.step,
+        comb,
+        chips,
+    );
     let mut done = [false; MAX_STREAMS.div_ceil(2)];
     for &first in job_streams {
         let pair = first / 2;
@@ -749,7 +1069,14 @@ unsafe fn process_period<const AVX2: bool>(work: &mut PeriodWork, sums: &[PairSu
             }
         }
         let mix = mixes.pair_streams(pair).map(|s| mixes.cycles_per_sample[s]);
-        work.set_phasors(period.pos, period.phase, period.step, period.start_cycles, period.carrier_step, mix);
+        work.set_phasors(
+            period.pos,
+            period.phase,
+            period.step,
+            period.start_cycles,
+            period.carrier_step,
+            mix,
+        );
         // SAFETY: as for this function.
         unsafe { work.fill_bins::<AVX2>(&sums[pair], period.step, comb, chips) };
         work.correlate(&sums[pair], comb, chips, &lanes[..count], outs);
@@ -773,25 +1100,68 @@ mod tests {
                 return;
             }
             let (fs, if_hz) = (5e6, 0.42e6);
-            let cfg = |seed| ToneSignalConfig { fs_hz: fs, if_hz, noise_sigma: 1.0, seed };
-            let sat = |prn, doppler_hz| ToneSatellite { prn, doppler_hz, code_phase_chips: 321.4, cn0_dbhz: 45.0, carrier_phase_rad: 0.3, with_data: true };
+            let cfg = |seed| ToneSignalConfig {
+                fs_hz: fs,
+                if_hz,
+                noise_sigma: 1.0,
+                seed,
+            };
+            let sat = |prn, doppler_hz| ToneSatellite {
+                prn,
+                doppler_hz,
+                code_phase_chips: 321.4,
+                cn0_dbhz: 45.0,
+                carrier_phase_rad: 0.3,
+                with_data: true,
+            };
             let a = synthesize(&[sat(7, 1234.5), sat(12, -2500.0)], &cfg(1), 0, 40_000).unwrap();
             let b = synthesize(&[sat(7, 1236.5), sat(12, -2501.0)], &cfg(2), 0, 40_000).unwrap();
-            let segment = |doppler_hz: f64, phase: f64| ReplicaSegment { start_sample: 0, code_phase_chips: phase, code_rate_cps: 1.023e6 * (1.0 + doppler_hz / 1575.42e6),
-                                                                    carrier_cycles: 0.1, carrier_freq_hz: if_hz + doppler_hz };
+            let segment = |doppler_hz: f64, phase: f64| ReplicaSegment {
+                start_sample: 0,
+                code_phase_chips: phase,
+                code_rate_cps: 1.023e6 * (1.0 + doppler_hz / 1575.42e6),
+                carrier_cycles: 0.1,
+                carrier_freq_hz: if_hz + doppler_hz,
+            };
             let segments = [[segment(1234.5, 700.1)], [segment(-2500.0, 701.3)]];
-            let jobs: Vec<Job> = [7u8, 12].iter().zip(&segments).map(|(&prn, s)| Job { prn, segments: s, end_sample: 40_000, streams: vec![0, 1], if_hz }).collect();
-            let combs: Vec<CodeComb> = jobs.iter().map(|j| CodeComb::new(j.prn, 0.24, 0.02).unwrap()).collect();
-            let tables: Vec<(ChipTables, CodeComb)> = jobs.iter().zip(&combs).map(|(j, c)| (ChipTables::new(&code_table(j.prn).unwrap(), c), c.clone())).collect();
-            let mixes = Mixes { cycles_per_sample: vec![if_hz / fs; 2], used: vec![true; 2] };
-            let empty = || -> Vec<Vec<PeriodCorrelations>> { jobs.iter().map(|_| vec![PeriodCorrelations::default(); 2]).collect() };
+            let jobs: Vec<Job> = [7u8, 12]
+                .iter()
+                .zip(&segments)
+                .map(|(&prn, s)| Job {
+                    prn,
+                    segments: s,
+                    end_sample: 40_000,
+                    streams: vec![0, 1],
+                    if_hz,
+                })
+                .collect();
+            let combs: Vec<CodeComb> = jobs
+                .iter()
+                .map(|j| CodeComb::new(j.prn, 0.24, 0.02).unwrap())
+                .collect();
+            let tables: Vec<(ChipTables, CodeComb)> = jobs
+                .iter()
+                .zip(&combs)
+                .map(|(j, c)| (ChipTables::new(&code_table(j.prn).unwrap(), c), c.clone()))
+                .collect();
+            let mixes = Mixes {
+                cycles_per_sample: vec![if_hz / fs; 2],
+                used: vec![true; 2],
+            };
+            let empty = || -> Vec<Vec<PeriodCorrelations>> {
+                jobs.iter()
+                    .map(|_| vec![PeriodCorrelations::default(); 2])
+                    .collect()
+            };
             let (mut plain, mut avx2) = (empty(), empty());
             // SAFETY: the plain loop needs no feature; AVX2 and FMA were detected above.
             unsafe {
                 run_jobs::<Complex32, false>(&[&a, &b], 0, fs, &jobs, &tables, &mixes, &mut plain);
                 run_jobs_avx2::<Complex32>(&[&a, &b], 0, fs, &jobs, &tables, &mixes, &mut avx2);
             }
-            assert!(plain.iter().all(|job| job.iter().all(|out| out.samples.len() == 7)));
+            assert!(plain
+                .iter()
+                .all(|job| job.iter().all(|out| out.samples.len() == 7)));
             assert_eq!(plain, avx2);
         }
     }

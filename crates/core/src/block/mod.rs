@@ -57,16 +57,24 @@ impl CodeComb {
     /// whole number of steps), with noise shifts chosen for `prn` by [`bank::quiet_shifts`].
     pub fn new(prn: u8, span_chips: f64, step_chips: f64) -> Result<Self, String> {
         if !(step_chips > 0.0 && step_chips.is_finite()) {
-            return Err(format!("the code step must be positive, not {step_chips} chips"));
+            return Err(format!(
+                "the code step must be positive, not {step_chips} chips"
+            ));
         }
         if !(span_chips >= 0.0 && span_chips < 1.0) {
-            return Err(format!("the code span must be in [0, 1) chip, not {span_chips} chips"));
+            return Err(format!(
+                "the code span must be in [0, 1) chip, not {span_chips} chips"
+            ));
         }
         let steps_per_side = (span_chips / step_chips).round() as usize;
         if steps_per_side as f64 * step_chips >= 1.0 {
             return Err(format!("the code span {span_chips} chips rounds to a whole chip or more with step {step_chips}"));
         }
-        Ok(CodeComb { step_chips, steps_per_side, noise_shifts: bank::quiet_shifts(prn)? })
+        Ok(CodeComb {
+            step_chips,
+            steps_per_side,
+            noise_shifts: bank::quiet_shifts(prn)?,
+        })
     }
 
     pub fn len(&self) -> usize {

@@ -30,14 +30,26 @@ impl PairSums {
     /// k, and sum them by parity. The phasors are those of `replica::wipe_carrier`; each stream's sums
     /// do not depend on the other stream. AVX2/FMA intrinsics where the processor has them (chosen at
     /// run time), plain code otherwise; the two differ only in the f32 rounding of the products.
-    pub(crate) fn fill<T: IqSample>(&mut self, streams: [&[T]; 2], start_cycles: [f64; 2], cycles_per_sample: [f64; 2]) {
+    pub(crate) fn fill<T: IqSample>(
+        &mut self,
+        streams: [&[T]; 2],
+        start_cycles: [f64; 2],
+        cycles_per_sample: [f64; 2],
+    ) {
         let n = streams[0].len();
-        assert_eq!(streams[1].len(), n, "PairSums::fill: streams of equal length");
+        assert_eq!(
+            streams[1].len(),
+            n,
+            "PairSums::fill: streams of equal length"
+        );
         self.n = n;
         // Every entry past the two rows of zeros is overwritten: resize only.
         self.sums.resize(2 * (n + 2), Complex32::new(0.0, 0.0));
         self.sums[..4].fill(Complex32::new(0.0, 0.0));
-        let phasors = [initial_phasors(start_cycles[0], cycles_per_sample[0]), initial_phasors(start_cycles[1], cycles_per_sample[1])];
+        let phasors = [
+            initial_phasors(start_cycles[0], cycles_per_sample[0]),
+            initial_phasors(start_cycles[1], cycles_per_sample[1]),
+        ];
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -68,7 +80,10 @@ impl PairSums {
     #[inline(always)]
     pub(crate) unsafe fn sample_unchecked(&self, k: usize) -> [Complex32; 2] {
         let s = self.sums.as_ptr();
-        [*s.add(2 * k + 4) - *s.add(2 * k), *s.add(2 * k + 5) - *s.add(2 * k + 1)]
+        [
+            *s.add(2 * k + 4) - *s.add(2 * k),
+            *s.add(2 * k + 5) - *s.add(2 * k + 1),
+        ]
     }
 
     /// Add the samples on either side of sample b, turned by the phasors of their chips, to two bins:
@@ -79,12 +94,25 @@ impl PairSums {
     /// # Safety
     /// `b` must be in 1..len(); with `AVX2`, the processor must have AVX2.
     #[inline(always)]
-    pub(crate) unsafe fn add_edges<const AVX2: bool>(&self, b: usize, before: &ChipPhasor, after: &ChipPhasor,
-                                                       earlier: &mut [Complex32; 2], later: &mut [Complex32; 2]) {
+    pub(crate) unsafe fn add_edges<const AVX2: bool>(
+        &self,
+        b: usize,
+        before: &ChipPhasor,
+        after: &ChipPhasor,
+        earlier: &mut [Complex32; 2],
+        later: &mut [Complex32; 2],
+    ) {
         #[cfg(target_arch = "x86_64")]
         {
             if AVX2 {
-                add_edges_avx2(self.sums.as_ptr() as *const f32, b, before, after, earlier, later);
+                add_edges_avx2(
+                    self.sums.as_ptr() as *const f32,
+                    b,
+                    before,
+                    after,
+                    earlier,
+                    later,
+                );
                 return;
             }
         }
@@ -95,10 +123,21 @@ impl PairSums {
     /// Σ_m x[m]·ρ_s[m]·(P_s[bounds[m + 1]] − P_s[bounds[m]]) for each of the three chip tables x and
     /// both streams s: the correlations of the two streams with three piecewise-constant codes whose
     /// chips m start at `bounds[m]`, chip m also turned by the phasor `phasors[m][s]`. `[stream][table]`.
-    pub(crate) fn chip_dot3(&self, bounds: &[u32], phasors: &[ChipPhasor], x: [&[f32]; 3]) -> [[Complex32; 3]; 2] {
+    pub(crate) fn chip_dot3(
+        &self,
+        bounds: &[u32],
+        phasors: &[ChipPhasor],
+        x: [&[f32]; 3],
+    ) -> [[Complex32; 3]; 2] {
         let chips = bounds.len().saturating_sub(1);
-        assert!(phasors.len() >= chips && x.iter().all(|x| x.len() >= chips), "chip_dot3: a phasor and a code value per chip");
-        assert!(bounds.iter().copied().max().unwrap_or(0) as usize <= self.n, "chip_dot3: bounds inside the samples");
+        assert!(
+            phasors.len() >= chips && x.iter().all(|x| x.len() >= chips),
+            "chip_dot3: a phasor and a code value per chip"
+        );
+        assert!(
+            bounds.iter().copied().max().unwrap_or(0) as usize <= self.n,
+            "chip_dot3: bounds inside the samples"
+        );
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -109,7 +148,12 @@ impl PairSums {
         self.chip_dot3_portable(bounds, phasors, x)
     }
 
-    fn chip_dot3_portable(&self, bounds: &[u32], phasors: &[ChipPhasor], x: [&[f32]; 3]) -> [[Complex32; 3]; 2] {
+    fn chip_dot3_portable(
+        &self,
+        bounds: &[u32],
+        phasors: &[ChipPhasor],
+        x: [&[f32]; 3],
+    ) -> [[Complex32; 3]; 2] {
         let mut out = [[Complex32::new(0.0, 0.0); 3]; 2];
         for (m, pair) in bounds.windows(2).enumerate() {
             let (start, end) = (self.prefix(pair[0] as usize), self.prefix(pair[1] as usize));
@@ -155,10 +199,17 @@ impl ChipPhasor {
 
 /// The phasors exp(−j2π(start_cycles[s] + m·cycles_per_chip[s])) of chips m = 0..count for the two
 /// lanes s of a pair.
-pub(crate) fn chip_phasors(start_cycles: [f64; 2], cycles_per_chip: [f64; 2], count: usize, out: &mut Vec<ChipPhasor>) {
+pub(crate) fn chip_phasors(
+    start_cycles: [f64; 2],
+    cycles_per_chip: [f64; 2],
+    count: usize,
+    out: &mut Vec<ChipPhasor>,
+) {
     // The first LANES phasors and the rotation by LANES chips, in f64 from two sines and cosines (once
     // where the lanes are alike, as for two streams of one IF).
-    let unit = |cycles: f64| num_complex::Complex64::from_polar(1.0, -std::f64::consts::TAU * cycles.fract());
+    let unit = |cycles: f64| {
+        num_complex::Complex64::from_polar(1.0, -std::f64::consts::TAU * cycles.fract())
+    };
     let lane = |s: usize| -> ([Complex32; LANES], Complex32) {
         let (mut p, w) = (unit(start_cycles[s]), unit(cycles_per_chip[s]));
         let phasors = std::array::from_fn(|_| {
@@ -167,10 +218,17 @@ pub(crate) fn chip_phasors(start_cycles: [f64; 2], cycles_per_chip: [f64; 2], co
             v
         });
         let rotation = w.powi(LANES as i32);
-        (phasors, Complex32::new(rotation.re as f32, rotation.im as f32))
+        (
+            phasors,
+            Complex32::new(rotation.re as f32, rotation.im as f32),
+        )
     };
     let a = lane(0);
-    let b = if start_cycles[1] == start_cycles[0] && cycles_per_chip[1] == cycles_per_chip[0] { a } else { lane(1) };
+    let b = if start_cycles[1] == start_cycles[0] && cycles_per_chip[1] == cycles_per_chip[0] {
+        a
+    } else {
+        lane(1)
+    };
     let (lanes, rotation) = ([a.0, b.0], [a.1, b.1]);
     out.resize(count, ChipPhasor::default());
     #[cfg(target_arch = "x86_64")]
@@ -184,12 +242,19 @@ pub(crate) fn chip_phasors(start_cycles: [f64; 2], cycles_per_chip: [f64; 2], co
     chip_phasors_portable(&lanes, rotation, out);
 }
 
-fn chip_phasors_portable(lanes: &[[Complex32; LANES]; 2], rotation: [Complex32; 2], out: &mut [ChipPhasor]) {
+fn chip_phasors_portable(
+    lanes: &[[Complex32; LANES]; 2],
+    rotation: [Complex32; 2],
+    out: &mut [ChipPhasor],
+) {
     let mut lanes = *lanes;
     for (m, phasor) in out.iter_mut().enumerate() {
         let k = m % LANES;
         let (a, b) = (lanes[0][k], lanes[1][k]);
-        *phasor = ChipPhasor { re: [a.re, a.re, b.re, b.re], im: [a.im, a.im, b.im, b.im] };
+        *phasor = ChipPhasor {
+            re: [a.re, a.re, b.re, b.re],
+            im: [a.im, a.im, b.im, b.im],
+        };
         lanes[0][k] *= rotation[0];
         lanes[1][k] *= rotation[1];
     }
@@ -197,13 +262,26 @@ fn chip_phasors_portable(lanes: &[[Complex32; LANES]; 2], rotation: [Complex32; 
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn chip_phasors_avx2(lanes: &[[Complex32; LANES]; 2], rotation: [Complex32; 2], out: &mut [ChipPhasor]) {
+unsafe fn chip_phasors_avx2(
+    lanes: &[[Complex32; LANES]; 2],
+    rotation: [Complex32; 2],
+    out: &mut [ChipPhasor],
+) {
     use crate::replica::simd::complex_multiply;
     use std::arch::x86_64::*;
     let (pa, pb) = (&lanes[0], &lanes[1]);
     // g[j] = [ρa_m ρb_m ρa_m+1 ρb_m+1] for chips m = i + 2j, i + 2j + 1.
     let mut g: [__m256; 4] = std::array::from_fn(|j| {
-        _mm256_setr_ps(pa[2 * j].re, pa[2 * j].im, pb[2 * j].re, pb[2 * j].im, pa[2 * j + 1].re, pa[2 * j + 1].im, pb[2 * j + 1].re, pb[2 * j + 1].im)
+        _mm256_setr_ps(
+            pa[2 * j].re,
+            pa[2 * j].im,
+            pb[2 * j].re,
+            pb[2 * j].im,
+            pa[2 * j + 1].re,
+            pa[2 * j + 1].im,
+            pb[2 * j + 1].re,
+            pb[2 * j + 1].im,
+        )
     });
     let [ra, rb] = rotation;
     let rotation = _mm256_setr_ps(ra.re, ra.im, rb.re, rb.im, ra.re, ra.im, rb.re, rb.im);
@@ -214,7 +292,10 @@ unsafe fn chip_phasors_avx2(lanes: &[[Complex32; LANES]; 2], rotation: [Complex3
         for (j, v) in g.iter_mut().enumerate() {
             let (re, im) = (_mm256_moveldup_ps(*v), _mm256_movehdup_ps(*v));
             _mm256_storeu_ps(o.add(8 * (i + 2 * j)), _mm256_permute2f128_ps(re, im, 0x20));
-            _mm256_storeu_ps(o.add(8 * (i + 2 * j + 1)), _mm256_permute2f128_ps(re, im, 0x31));
+            _mm256_storeu_ps(
+                o.add(8 * (i + 2 * j + 1)),
+                _mm256_permute2f128_ps(re, im, 0x31),
+            );
             *v = complex_multiply(*v, rotation);
         }
         i += LANES;
@@ -225,7 +306,10 @@ unsafe fn chip_phasors_avx2(lanes: &[[Complex32; LANES]; 2], rotation: [Complex3
     }
     for (k, phasor) in out[i..].iter_mut().enumerate() {
         let t = &tail[k / 2][4 * (k % 2)..4 * (k % 2) + 4];
-        *phasor = ChipPhasor { re: [t[0], t[0], t[2], t[2]], im: [t[1], t[1], t[3], t[3]] };
+        *phasor = ChipPhasor {
+            re: [t[0], t[0], t[2], t[2]],
+            im: [t[1], t[1], t[3], t[3]],
+        };
     }
 }
 
@@ -233,7 +317,8 @@ fn fill_portable<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sums: 
     let mut lanes = [phasors[0].lanes, phasors[1].lanes];
     for k in 0..streams[0].len() {
         for s in 0..2 {
-            sums[2 * k + 4 + s] = sums[2 * k + s] + streams[s][k].to_complex() * lanes[s][k % LANES];
+            sums[2 * k + 4 + s] =
+                sums[2 * k + s] + streams[s][k].to_complex() * lanes[s][k % LANES];
             lanes[s][k % LANES] *= phasors[s].rotation;
         }
     }
@@ -241,7 +326,11 @@ fn fill_portable<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sums: 
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sums: &mut [Complex32]) {
+unsafe fn fill_avx2<T: IqSample>(
+    streams: [&[T]; 2],
+    phasors: &[Phasors; 2],
+    sums: &mut [Complex32],
+) {
     use crate::replica::simd::complex_multiply;
     use std::arch::x86_64::*;
     let n = streams[0].len();
@@ -249,7 +338,16 @@ unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sum
     // i + 2j, i + 2j + 1 of the iteration at i.
     let (pa, pb) = (&phasors[0].lanes, &phasors[1].lanes);
     let mut q: [__m256; 4] = std::array::from_fn(|j| {
-        _mm256_setr_ps(pa[2 * j].re, pa[2 * j].im, pb[2 * j].re, pb[2 * j].im, pa[2 * j + 1].re, pa[2 * j + 1].im, pb[2 * j + 1].re, pb[2 * j + 1].im)
+        _mm256_setr_ps(
+            pa[2 * j].re,
+            pa[2 * j].im,
+            pb[2 * j].re,
+            pb[2 * j].im,
+            pa[2 * j + 1].re,
+            pa[2 * j + 1].im,
+            pb[2 * j + 1].re,
+            pb[2 * j + 1].im,
+        )
     });
     let (ra, rb) = (phasors[0].rotation, phasors[1].rotation);
     let rotation = _mm256_setr_ps(ra.re, ra.im, rb.re, rb.im, ra.re, ra.im, rb.re, rb.im);
@@ -286,7 +384,8 @@ unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sum
     for k in i..n {
         let (j, half) = ((k - i) / 2, (k - i) % 2);
         for s in 0..2 {
-            sums[2 * k + 4 + s] = sums[2 * k + s] + streams[s][k].to_complex() * tail[j][2 * half + s];
+            sums[2 * k + 4 + s] =
+                sums[2 * k + s] + streams[s][k].to_complex() * tail[j][2 * half + s];
         }
     }
 }
@@ -296,22 +395,51 @@ unsafe fn fill_avx2<T: IqSample>(streams: [&[T]; 2], phasors: &[Phasors; 2], sum
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn add_edges_avx2(sums: *const f32, b: usize, before: &ChipPhasor, after: &ChipPhasor, earlier: &mut [Complex32; 2],
-                         later: &mut [Complex32; 2]) {
+unsafe fn add_edges_avx2(
+    sums: *const f32,
+    b: usize,
+    before: &ChipPhasor,
+    after: &ChipPhasor,
+    earlier: &mut [Complex32; 2],
+    later: &mut [Complex32; 2],
+) {
     use std::arch::x86_64::*;
-    let y = _mm256_sub_ps(_mm256_loadu_ps(sums.add(4 * (b + 1))), _mm256_loadu_ps(sums.add(4 * (b - 1))));
-    let (e0, e1) = (_mm256_loadu_ps(before as *const ChipPhasor as *const f32), _mm256_loadu_ps(after as *const ChipPhasor as *const f32));
-    let (re, im) = (_mm256_permute2f128_ps::<0x20>(e0, e1), _mm256_permute2f128_ps::<0x31>(e0, e1));
-    let z = _mm256_addsub_ps(_mm256_mul_ps(re, y), _mm256_mul_ps(im, _mm256_permute_ps::<0b10_11_00_01>(y)));
-    let (e, l) = (earlier.as_mut_ptr() as *mut f32, later.as_mut_ptr() as *mut f32);
+    let y = _mm256_sub_ps(
+        _mm256_loadu_ps(sums.add(4 * (b + 1))),
+        _mm256_loadu_ps(sums.add(4 * (b - 1))),
+    );
+    let (e0, e1) = (
+        _mm256_loadu_ps(before as *const ChipPhasor as *const f32),
+        _mm256_loadu_ps(after as *const ChipPhasor as *const f32),
+    );
+    let (re, im) = (
+        _mm256_permute2f128_ps::<0x20>(e0, e1),
+        _mm256_permute2f128_ps::<0x31>(e0, e1),
+    );
+    let z = _mm256_addsub_ps(
+        _mm256_mul_ps(re, y),
+        _mm256_mul_ps(im, _mm256_permute_ps::<0b10_11_00_01>(y)),
+    );
+    let (e, l) = (
+        earlier.as_mut_ptr() as *mut f32,
+        later.as_mut_ptr() as *mut f32,
+    );
     _mm_storeu_ps(e, _mm_add_ps(_mm_loadu_ps(e), _mm256_castps256_ps128(z)));
-    _mm_storeu_ps(l, _mm_add_ps(_mm_loadu_ps(l), _mm256_extractf128_ps::<1>(z)));
+    _mm_storeu_ps(
+        l,
+        _mm_add_ps(_mm_loadu_ps(l), _mm256_extractf128_ps::<1>(z)),
+    );
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::needless_range_loop)] // j indexes the bounds, the phasors, the codes and the accumulators
-unsafe fn chip_dot3_avx2(sums: &[Complex32], bounds: &[u32], phasors: &[ChipPhasor], x: [&[f32]; 3]) -> [[Complex32; 3]; 2] {
+unsafe fn chip_dot3_avx2(
+    sums: &[Complex32],
+    bounds: &[u32],
+    phasors: &[ChipPhasor],
+    x: [&[f32]; 3],
+) -> [[Complex32; 3]; 2] {
     use std::arch::x86_64::*;
     const SETS: usize = 3;
     let base = sums.as_ptr() as *const f32;
@@ -328,12 +456,23 @@ unsafe fn chip_dot3_avx2(sums: &[Complex32], bounds: &[u32], phasors: &[ChipPhas
                 let end = at(*bounds.get_unchecked(m + j + 1));
                 let rho = &*phasors.as_ptr().add(m + j);
                 // The 32-byte alignment of ChipPhasor aligns both halves to 16 bytes.
-                let (re, im) = (_mm256_broadcast_ps(&*(rho.re.as_ptr() as *const __m128)), _mm256_broadcast_ps(&*(rho.im.as_ptr() as *const __m128)));
+                let (re, im) = (
+                    _mm256_broadcast_ps(&*(rho.re.as_ptr() as *const __m128)),
+                    _mm256_broadcast_ps(&*(rho.im.as_ptr() as *const __m128)),
+                );
                 let chip = _mm256_sub_ps(end, start);
-                let turned = _mm256_fmaddsub_ps(chip, re, _mm256_mul_ps(_mm256_permute_ps(chip, 0b10_11_00_01), im));
+                let turned = _mm256_fmaddsub_ps(
+                    chip,
+                    re,
+                    _mm256_mul_ps(_mm256_permute_ps(chip, 0b10_11_00_01), im),
+                );
                 start = end;
                 for t in 0..3 {
-                    acc[t][j] = _mm256_fmadd_ps(turned, _mm256_broadcast_ss(x[t].get_unchecked(m + j)), acc[t][j]);
+                    acc[t][j] = _mm256_fmadd_ps(
+                        turned,
+                        _mm256_broadcast_ss(x[t].get_unchecked(m + j)),
+                        acc[t][j],
+                    );
                 }
             }
             m += SETS;
@@ -341,7 +480,9 @@ unsafe fn chip_dot3_avx2(sums: &[Complex32], bounds: &[u32], phasors: &[ChipPhas
     }
     let mut out = [[Complex32::new(0.0, 0.0); 3]; 2];
     for t in 0..3 {
-        let total = acc[t].iter().fold(_mm256_setzero_ps(), |sum, &a| _mm256_add_ps(sum, a));
+        let total = acc[t]
+            .iter()
+            .fold(_mm256_setzero_ps(), |sum, &a| _mm256_add_ps(sum, a));
         let mut v = [0f32; 8];
         _mm256_storeu_ps(v.as_mut_ptr(), total);
         out[0][t] = Complex32::new(v[0] + v[4], v[1] + v[5]);
@@ -369,7 +510,14 @@ mod tests {
     use num_complex::Complex64;
 
     fn test_streams(len: usize) -> [Vec<Complex32>; 2] {
-        let a: Vec<Complex32> = (0..len).map(|n| Complex32::new(((n * 7919) % 101) as f32 - 50.0, ((n * 104729) % 97) as f32 - 48.0)).collect();
+        let a: Vec<Complex32> = (0..len)
+            .map(|n| {
+                Complex32::new(
+                    ((n * 7919) % 101) as f32 - 50.0,
+                    ((n * 104729) % 97) as f32 - 48.0,
+                )
+            })
+            .collect();
         let b = a.iter().rev().map(|z| z * 0.5).collect();
         [a, b]
     }
@@ -379,7 +527,8 @@ mod tests {
         let mut sum = Complex64::new(0.0, 0.0);
         let mut sums = vec![sum];
         for (k, z) in x.iter().enumerate() {
-            sum += c64(*z) * Complex64::from_polar(1.0, -std::f64::consts::TAU * (start + step * k as f64));
+            sum += c64(*z)
+                * Complex64::from_polar(1.0, -std::f64::consts::TAU * (start + step * k as f64));
             sums.push(sum);
         }
         sums
@@ -396,8 +545,14 @@ mod tests {
             let [a, b] = test_streams(len);
             let mut pair = PairSums::default();
             pair.fill([&a[..], &b[..]], start, step);
-            let mut portable = PairSums { sums: vec![Complex32::new(0.0, 0.0); 2 * (len + 2)], n: len };
-            let phasors = [initial_phasors(start[0], step[0]), initial_phasors(start[1], step[1])];
+            let mut portable = PairSums {
+                sums: vec![Complex32::new(0.0, 0.0); 2 * (len + 2)],
+                n: len,
+            };
+            let phasors = [
+                initial_phasors(start[0], step[0]),
+                initial_phasors(start[1], step[1]),
+            ];
             fill_portable([&a[..], &b[..]], &phasors, &mut portable.sums);
             let mut alone = PairSums::default();
             alone.fill([&b[..], &b[..]], [start[1]; 2], [step[1]; 2]);
@@ -405,21 +560,41 @@ mod tests {
             let recorded: Vec<[i16; 2]> = a.iter().map(|z| [z.re as i16, z.im as i16]).collect();
             let mut from_int16 = PairSums::default();
             from_int16.fill([&recorded[..], &recorded[..]], [start[0]; 2], [step[0]; 2]);
-            let exact = [exact_prefix(&a, start[0], step[0]), exact_prefix(&b, start[1], step[1])];
+            let exact = [
+                exact_prefix(&a, start[0], step[0]),
+                exact_prefix(&b, start[1], step[1]),
+            ];
             for k in 0..=len {
                 let (fast, slow) = (pair.prefix(k), portable.prefix(k));
-                assert_eq!(alone.prefix(k)[0], fast[1], "{len} samples, entry {k}: a stream's sums do not depend on the other");
-                assert_eq!(from_int16.prefix(k)[0], fast[0], "{len} samples, entry {k}: 16-bit I/Q samples");
+                assert_eq!(
+                    alone.prefix(k)[0],
+                    fast[1],
+                    "{len} samples, entry {k}: a stream's sums do not depend on the other"
+                );
+                assert_eq!(
+                    from_int16.prefix(k)[0],
+                    fast[0],
+                    "{len} samples, entry {k}: 16-bit I/Q samples"
+                );
                 for s in 0..2 {
                     // f32 rotation (< 1e-4 rad) and summation errors over up to 5003 samples of size 70.
-                    assert!((c64(fast[s]) - exact[s][k]).norm() < 0.5 && (c64(slow[s]) - exact[s][k]).norm() < 0.5,
-                            "{len} samples, stream {s}, entry {k}: {} {} {}", fast[s], slow[s], exact[s][k]);
+                    assert!(
+                        (c64(fast[s]) - exact[s][k]).norm() < 0.5
+                            && (c64(slow[s]) - exact[s][k]).norm() < 0.5,
+                        "{len} samples, stream {s}, entry {k}: {} {} {}",
+                        fast[s],
+                        slow[s],
+                        exact[s][k]
+                    );
                 }
                 if k < len {
                     // SAFETY: k < len.
                     let y = unsafe { pair.sample_unchecked(k) };
                     for s in 0..2 {
-                        assert!((c64(y[s]) - (exact[s][k + 1] - exact[s][k])).norm() < 0.05, "{len} samples, stream {s}, sample {k}");
+                        assert!(
+                            (c64(y[s]) - (exact[s][k + 1] - exact[s][k])).norm() < 0.05,
+                            "{len} samples, stream {s}, sample {k}"
+                        );
                     }
                 }
             }
@@ -434,17 +609,30 @@ mod tests {
             assert_eq!(out.len(), count);
             let unit = |c: f64| Complex64::from_polar(1.0, -std::f64::consts::TAU * c);
             let lanes: [[Complex32; LANES]; 2] = std::array::from_fn(|s| {
-                std::array::from_fn(|k| { let z = unit([0.1, -0.4][s] + [0.013, 0.0071][s] * k as f64); Complex32::new(z.re as f32, z.im as f32) })
+                std::array::from_fn(|k| {
+                    let z = unit([0.1, -0.4][s] + [0.013, 0.0071][s] * k as f64);
+                    Complex32::new(z.re as f32, z.im as f32)
+                })
             });
-            let rotation = [0.013 * 8.0, 0.0071 * 8.0].map(|c| { let z = unit(c); Complex32::new(z.re as f32, z.im as f32) });
+            let rotation = [0.013 * 8.0, 0.0071 * 8.0].map(|c| {
+                let z = unit(c);
+                Complex32::new(z.re as f32, z.im as f32)
+            });
             let mut portable = vec![ChipPhasor::default(); count];
             chip_phasors_portable(&lanes, rotation, &mut portable);
             for (m, (fast, slow)) in out.iter().zip(&portable).enumerate() {
                 for (s, (start, step)) in [(0.1, 0.013), (-0.4, 0.0071)].into_iter().enumerate() {
                     let exact = unit(start + step * m as f64);
                     // f32 rotations over 1023 / 8 steps.
-                    assert!((c64(fast.lane(s)) - exact).norm() < 1e-5 && (c64(slow.lane(s)) - exact).norm() < 1e-5, "{m} {s}");
-                    assert_eq!((fast.re[2 * s], fast.im[2 * s]), (fast.re[2 * s + 1], fast.im[2 * s + 1]));
+                    assert!(
+                        (c64(fast.lane(s)) - exact).norm() < 1e-5
+                            && (c64(slow.lane(s)) - exact).norm() < 1e-5,
+                        "{m} {s}"
+                    );
+                    assert_eq!(
+                        (fast.re[2 * s], fast.im[2 * s]),
+                        (fast.re[2 * s + 1], fast.im[2 * s + 1])
+                    );
                 }
             }
         }
@@ -456,7 +644,10 @@ mod tests {
         chip_phasors([0.1, 0.3], [0.0, 0.0], 1, &mut out);
         let mut bin = [Complex32::new(1.0, 2.0), Complex32::new(-3.0, 0.5)];
         let y = [Complex32::new(0.7, -1.1), Complex32::new(2.0, 0.25)];
-        let expected = [bin[0] + out[0].lane(0) * y[0], bin[1] + out[0].lane(1) * y[1]];
+        let expected = [
+            bin[0] + out[0].lane(0) * y[0],
+            bin[1] + out[0].lane(1) * y[1],
+        ];
         out[0].add_turned(&mut bin, y);
         assert!((bin[0] - expected[0]).norm() < 1e-6 && (bin[1] - expected[1]).norm() < 1e-6);
     }
@@ -470,18 +661,37 @@ mod tests {
         chip_phasors([0.05, 0.3], [0.001, -0.002], 1030, &mut phasors);
         for chips in [0usize, 3, 1023, 1026] {
             // Chips of 4 or 5 samples, rising to the end of the samples.
-            let bounds: Vec<u32> = (0..=chips).map(|m| (m * 4889 / 1000).min(5000) as u32).collect();
-            let codes: [Vec<f32>; 3] = std::array::from_fn(|t| (0..chips).map(|m| [1.0, 0.0, -1.0][(m * 7 + t) % 3]).collect());
+            let bounds: Vec<u32> = (0..=chips)
+                .map(|m| (m * 4889 / 1000).min(5000) as u32)
+                .collect();
+            let codes: [Vec<f32>; 3] = std::array::from_fn(|t| {
+                (0..chips)
+                    .map(|m| [1.0, 0.0, -1.0][(m * 7 + t) % 3])
+                    .collect()
+            });
             let x = [&codes[0][..], &codes[1][..], &codes[2][..]];
-            let (fast, slow) = (pair.chip_dot3(&bounds, &phasors, x), pair.chip_dot3_portable(&bounds, &phasors, x));
+            let (fast, slow) = (
+                pair.chip_dot3(&bounds, &phasors, x),
+                pair.chip_dot3_portable(&bounds, &phasors, x),
+            );
             for s in 0..2 {
                 for t in 0..3 {
                     let direct: Complex64 = (0..chips)
-                        .map(|m| (c64(pair.prefix(bounds[m + 1] as usize)[s]) - c64(pair.prefix(bounds[m] as usize)[s])) * c64(phasors[m].lane(s)) * x[t][m] as f64)
+                        .map(|m| {
+                            (c64(pair.prefix(bounds[m + 1] as usize)[s])
+                                - c64(pair.prefix(bounds[m] as usize)[s]))
+                                * c64(phasors[m].lane(s))
+                                * x[t][m] as f64
+                        })
                         .sum();
                     let scale = 1.0 + direct.norm();
-                    assert!((c64(fast[s][t]) - direct).norm() < 1e-4 * scale && (c64(slow[s][t]) - direct).norm() < 1e-4 * scale,
-                            "{chips} chips, stream {s}, table {t}: {} {} {direct}", fast[s][t], slow[s][t]);
+                    assert!(
+                        (c64(fast[s][t]) - direct).norm() < 1e-4 * scale
+                            && (c64(slow[s][t]) - direct).norm() < 1e-4 * scale,
+                        "{chips} chips, stream {s}, table {t}: {} {} {direct}",
+                        fast[s][t],
+                        slow[s][t]
+                    );
                 }
             }
         }

@@ -47,7 +47,10 @@ pub fn search_blocks(
     for (b, block) in blocks.iter().enumerate() {
         let end = block.first_period + block.periods;
         if block.periods == 0 || end > periods {
-            return Err(format!("block {b} (periods {}..{end}) is outside the {periods} periods", block.first_period));
+            return Err(format!(
+                "block {b} (periods {}..{end}) is outside the {periods} periods",
+                block.first_period
+            ));
         }
         let t_mid = 0.5 * (times_s[block.first_period] + times_s[end - 1]);
         sums.clear();
@@ -62,7 +65,8 @@ pub fn search_blocks(
                 }
             }
             sums.extend_from_slice(&row);
-            sub_times.push(times_s[start..stop].iter().sum::<f64>() / (stop - start) as f64 - t_mid);
+            sub_times
+                .push(times_s[start..stop].iter().sum::<f64>() / (stop - start) as f64 - t_mid);
         }
         let grid = &mut energies[b * cells..(b + 1) * cells];
         for (f, &offset) in doppler_offsets_hz.iter().enumerate() {
@@ -110,7 +114,10 @@ fn parabola_vertex(a: f64, b: f64, c: f64) -> f64 {
 /// Find the maximum of `grid` and refine it between grid points.
 pub fn find_peak(grid: &[f32], dopplers: usize, codes: usize) -> Result<GridPeak, String> {
     if dopplers == 0 || codes == 0 || grid.len() != dopplers * codes {
-        return Err(format!("a grid of {} cells is not {dopplers} × {codes}", grid.len()));
+        return Err(format!(
+            "a grid of {} cells is not {dopplers} × {codes}",
+            grid.len()
+        ));
     }
     let (index, &energy) = grid
         .iter()
@@ -119,8 +126,24 @@ pub fn find_peak(grid: &[f32], dopplers: usize, codes: usize) -> Result<GridPeak
         .unwrap();
     let (f, c) = (index / codes, index % codes);
     let at = |f: usize, c: usize| grid[f * codes + c] as f64;
-    let doppler_fraction = if f > 0 && f + 1 < dopplers { parabola_vertex(at(f - 1, c), at(f, c), at(f + 1, c)) } else { 0.0 };
-    let code_fraction = if c > 0 && c + 1 < codes { parabola_vertex(at(f, c - 1), at(f, c), at(f, c + 1)) } else { 0.0 };
-    let on_edge = (dopplers > 1 && (f == 0 || f + 1 == dopplers)) || (codes > 1 && (c == 0 || c + 1 == codes));
-    Ok(GridPeak { doppler_index: f, code_index: c, energy: energy as f64, doppler_fraction, code_fraction, on_edge })
+    let doppler_fraction = if f > 0 && f + 1 < dopplers {
+        parabola_vertex(at(f - 1, c), at(f, c), at(f + 1, c))
+    } else {
+        0.0
+    };
+    let code_fraction = if c > 0 && c + 1 < codes {
+        parabola_vertex(at(f, c - 1), at(f, c), at(f, c + 1))
+    } else {
+        0.0
+    };
+    let on_edge = (dopplers > 1 && (f == 0 || f + 1 == dopplers))
+        || (codes > 1 && (c == 0 || c + 1 == codes));
+    Ok(GridPeak {
+        doppler_index: f,
+        code_index: c,
+        energy: energy as f64,
+        doppler_fraction,
+        code_fraction,
+        on_edge,
+    })
 }

@@ -191,7 +191,10 @@ impl PathTrack {
             ));
         }
         if n < 2 {
-            return Err(format!("path {index} (PRN {}): a track needs at least 2 epochs, not {n}", self.prn));
+            return Err(format!(
+                "path {index} (PRN {}): a track needs at least 2 epochs, not {n}",
+                self.prn
+            ));
         }
         if !(self.dt_s > 0.0 && self.dt_s.is_finite() && self.t0_s.is_finite()) {
             return Err(format!(
@@ -199,11 +202,18 @@ impl PathTrack {
                 self.prn, self.t0_s, self.dt_s
             ));
         }
-        let finite = self.code_chips.iter().chain(self.carrier_cycles.iter()).all(|v| v.is_finite())
+        let finite = self
+            .code_chips
+            .iter()
+            .chain(self.carrier_cycles.iter())
+            .all(|v| v.is_finite())
             && self.amplitude.iter().all(|v| v.is_finite())
             && self.bit_origin_chips.is_finite();
         if !finite {
-            return Err(format!("path {index} (PRN {}): the track holds a NaN or infinite value", self.prn));
+            return Err(format!(
+                "path {index} (PRN {}): the track holds a NaN or infinite value",
+                self.prn
+            ));
         }
         if let Some(bad) = self.bits.iter().position(|&b| b != 1 && b != -1) {
             return Err(format!(
@@ -238,12 +248,22 @@ struct Prepared<'a> {
 impl<'a> Prepared<'a> {
     fn new(index: usize, track: &'a PathTrack, fs_hz: f64) -> Result<Self, String> {
         track.validate(index)?;
-        let one = ca_code(track.prn).ok_or_else(|| format!("path {index}: PRN {} has no C/A code", track.prn))?;
-        let code: Vec<f32> = (0..CODE_TABLE).map(|i| one[i % CA_CODE_LENGTH] as f32).collect();
+        let one = ca_code(track.prn)
+            .ok_or_else(|| format!("path {index}: PRN {} has no C/A code", track.prn))?;
+        let code: Vec<f32> = (0..CODE_TABLE)
+            .map(|i| one[i % CA_CODE_LENGTH] as f32)
+            .collect();
         let per_interval = ((track.dt_s / MAX_SEGMENT_S) - 1e-9).ceil().max(1.0);
         let h = track.dt_s / per_interval;
         let segments = (track.len() as i64 - 1) * per_interval as i64;
-        Ok(Prepared { index, track, code, h, segments, fs_hz })
+        Ok(Prepared {
+            index,
+            track,
+            code,
+            h,
+            segments,
+            fs_hz,
+        })
     }
 
     /// First sample of segment m: ceil((t0 + m·h)·fs).
@@ -291,7 +311,12 @@ impl<'a> Prepared<'a> {
     }
 
     /// Add the path to `out`, which holds samples first..first + out.len().
-    fn add_to(&self, out: &mut [Complex32], first: i64, phase_per_sample_if: f64) -> Result<(), String> {
+    fn add_to(
+        &self,
+        out: &mut [Complex32],
+        first: i64,
+        phase_per_sample_if: f64,
+    ) -> Result<(), String> {
         let end = first + out.len() as i64;
         if self.segments < 1 || end <= self.boundary(0) || first >= self.boundary(self.segments) {
             return Ok(());
@@ -307,7 +332,18 @@ impl<'a> Prepared<'a> {
                 let lo = first.max(start.sample);
                 let hi = end.min(stop.sample);
                 if lo < hi {
-                    self.segment(&start, &stop, length, lo, hi, first, out, phase_per_sample_if, &mut table_re, &mut table_im)?;
+                    self.segment(
+                        &start,
+                        &stop,
+                        length,
+                        lo,
+                        hi,
+                        first,
+                        out,
+                        phase_per_sample_if,
+                        &mut table_re,
+                        &mut table_im,
+                    )?;
                 }
             }
             start = stop;
@@ -335,8 +371,10 @@ impl<'a> Prepared<'a> {
         let inverse = 1.0 / length as f64;
         let tau = std::f64::consts::TAU;
         // Carrier: exact start phase, per-sample increment from the chord.
-        let phase0 = (start.sample as f64 * phase_per_sample_if).rem_euclid(1.0) + start.carrier_cycles.rem_euclid(1.0);
-        let phase_step = phase_per_sample_if + (stop.carrier_cycles - start.carrier_cycles) * inverse;
+        let phase0 = (start.sample as f64 * phase_per_sample_if).rem_euclid(1.0)
+            + start.carrier_cycles.rem_euclid(1.0);
+        let phase_step =
+            phase_per_sample_if + (stop.carrier_cycles - start.carrier_cycles) * inverse;
         let step = Complex64::from_polar(1.0, tau * phase_step);
         let mut power = Complex64::new(1.0, 0.0);
         for j in 0..PHASOR_BLOCK {
@@ -364,13 +402,19 @@ impl<'a> Prepared<'a> {
         let last_offset = (length - 1) as u64;
         let to_fixed = |x: f64| (x * FIXED_ONE as f64) as u64;
         let chip_fx = to_fixed(chip0);
-        let step_fx = if (0.0..1024.0).contains(&chip_step) { to_fixed(chip_step) } else { u64::MAX };
+        let step_fx = if (0.0..1024.0).contains(&chip_step) {
+            to_fixed(chip_step)
+        } else {
+            u64::MAX
+        };
         let bit_fx = to_fixed(bit_phase0);
         let bit_limit = CHIPS_PER_BIT as u64 * FIXED_ONE;
         let span_fx = step_fx.checked_mul(last_offset);
         let fast = match span_fx {
             Some(span) => {
-                chip_fx.checked_add(span).is_some_and(|v| v < (self.code.len() as u64 - 5) * FIXED_ONE)
+                chip_fx
+                    .checked_add(span)
+                    .is_some_and(|v| v < (self.code.len() as u64 - 5) * FIXED_ONE)
                     && bit_fx.checked_add(span).is_some_and(|v| v < 2 * bit_limit)
             }
             None => false,
@@ -391,7 +435,11 @@ impl<'a> Prepared<'a> {
                 (1.0f32, 1.0f32)
             } else {
                 let s0 = self.bit(bit0_index, lo)?;
-                let s1 = if edge <= (hi - 1 - start.sample) as u64 { self.bit(bit0_index + 1, hi - 1)? } else { s0 };
+                let s1 = if edge <= (hi - 1 - start.sample) as u64 {
+                    self.bit(bit0_index + 1, hi - 1)?
+                } else {
+                    s0
+                };
                 (s0, s1)
             };
             let code = &self.code[..CODE_TABLE];
@@ -417,7 +465,10 @@ impl<'a> Prepared<'a> {
                 let offset0 = i as f32;
                 for (range, sign) in [(0..split, sign0), (split..n, sign1)] {
                     let dst = &mut out[base + range.start..base + range.end];
-                    let (tr, ti) = (&table_re[j0 + range.start..j0 + range.end], &table_im[j0 + range.start..j0 + range.end]);
+                    let (tr, ti) = (
+                        &table_re[j0 + range.start..j0 + range.end],
+                        &table_im[j0 + range.start..j0 + range.end],
+                    );
                     let (g, kf) = (&gains[range.clone()], &OFFSETS[range.clone()]);
                     let (amp0, amp_step) = (amp0 * sign, amp_step * sign);
                     for k in 0..dst.len() {
@@ -444,15 +495,20 @@ impl<'a> Prepared<'a> {
                     let offset = (block * PHASOR_BLOCK + j) as f64;
                     let n = start.sample + offset as i64;
                     let chips = start.code_chips + offset * chip_step;
-                    let chip = (chips.rem_euclid(CA_CODE_LENGTH as f64) as usize).min(CA_CODE_LENGTH - 1);
+                    let chip =
+                        (chips.rem_euclid(CA_CODE_LENGTH as f64) as usize).min(CA_CODE_LENGTH - 1);
                     let sign = if t.bits.is_empty() {
                         1.0
                     } else {
-                        self.bit(((chips - t.bit_origin_chips) / CHIPS_PER_BIT).floor() as i64, n)?
+                        self.bit(
+                            ((chips - t.bit_origin_chips) / CHIPS_PER_BIT).floor() as i64,
+                            n,
+                        )?
                     };
                     let level = self.code[chip] * sign * (amp0 + offset * amp_step) as f32;
                     let p = block_phasor * Complex64::new(table_re[j] as f64, table_im[j] as f64);
-                    out[(n - first) as usize] += Complex32::new(p.re as f32 * level, p.im as f32 * level);
+                    out[(n - first) as usize] +=
+                        Complex32::new(p.re as f32 * level, p.im as f32 * level);
                 }
                 i += (j1 - j0) as i64;
                 block += 1;
@@ -468,7 +524,8 @@ const ANGLE_HALF_BITS: u32 = 10;
 
 /// exp(j2πk/2^10) and exp(j2πk/2^20) for k < 2^10.
 fn angle_tables() -> &'static (Vec<Complex32>, Vec<Complex32>) {
-    static TABLES: std::sync::OnceLock<(Vec<Complex32>, Vec<Complex32>)> = std::sync::OnceLock::new();
+    static TABLES: std::sync::OnceLock<(Vec<Complex32>, Vec<Complex32>)> =
+        std::sync::OnceLock::new();
     TABLES.get_or_init(|| {
         let n = 1usize << ANGLE_HALF_BITS;
         let table = |scale: f64| -> Vec<Complex32> {
@@ -485,7 +542,13 @@ fn angle_tables() -> &'static (Vec<Complex32>, Vec<Complex32>) {
 
 /// Add complex white Gaussian noise of variance σ² (σ²/2 per component) to `out`, which holds
 /// samples first..first + out.len() of the stream keyed by (seed, stream_id).
-pub fn add_noise(out: &mut [Complex32], noise_sigma: f64, seed: u64, stream_id: u64, first_sample: u64) {
+pub fn add_noise(
+    out: &mut [Complex32],
+    noise_sigma: f64,
+    seed: u64,
+    stream_id: u64,
+    first_sample: u64,
+) {
     if noise_sigma <= 0.0 {
         return;
     }
@@ -507,7 +570,8 @@ pub fn add_noise(out: &mut [Complex32], noise_sigma: f64, seed: u64, stream_id: 
             let radius = (sigma * (-u1.ln()).sqrt()) as f32;
             // exp(j2πu₂) for a 20-bit uniform angle u₂, as the product of two table entries.
             let angle = (rng.next_u64() >> 44) as usize;
-            let unit = coarse[angle >> ANGLE_HALF_BITS] * fine[angle & ((1 << ANGLE_HALF_BITS) - 1)];
+            let unit =
+                coarse[angle >> ANGLE_HALF_BITS] * fine[angle & ((1 << ANGLE_HALF_BITS) - 1)];
             *value += unit * radius;
         }
         index = block_end;
@@ -524,7 +588,10 @@ pub fn synthesize_paths(
     count: usize,
 ) -> Result<Vec<Complex32>, String> {
     if !(config.fs_hz > 0.0 && config.fs_hz.is_finite()) {
-        return Err(format!("the sampling rate must be positive, not {} Hz", config.fs_hz));
+        return Err(format!(
+            "the sampling rate must be positive, not {} Hz",
+            config.fs_hz
+        ));
     }
     if !config.if_hz.is_finite() || config.noise_sigma.is_nan() || config.noise_sigma < 0.0 {
         return Err(format!(
@@ -533,7 +600,9 @@ pub fn synthesize_paths(
         ));
     }
     if first_sample > (1u64 << 52) {
-        return Err(format!("first_sample {first_sample} is beyond the exact range of the sample clock (2^52)"));
+        return Err(format!(
+            "first_sample {first_sample} is beyond the exact range of the sample clock (2^52)"
+        ));
     }
     let prepared = paths
         .iter()
@@ -545,7 +614,13 @@ pub fn synthesize_paths(
     for path in &prepared {
         path.add_to(&mut out, first_sample as i64, phase_per_sample_if)?;
     }
-    add_noise(&mut out, config.noise_sigma, config.seed, config.stream_id, first_sample);
+    add_noise(
+        &mut out,
+        config.noise_sigma,
+        config.seed,
+        config.stream_id,
+        first_sample,
+    );
     Ok(out)
 }
 
@@ -559,7 +634,14 @@ pub fn gain_for_rms(input_rms: f64, target_rms: f64) -> f64 {
     }
 }
 
-fn quantize<T: Copy + Default>(samples: &[Complex32], gain: f32, out: &mut Vec<T>, min: i64, max: i64, cast: impl Fn(i64) -> T) -> usize {
+fn quantize<T: Copy + Default>(
+    samples: &[Complex32],
+    gain: f32,
+    out: &mut Vec<T>,
+    min: i64,
+    max: i64,
+    cast: impl Fn(i64) -> T,
+) -> usize {
     out.clear();
     out.resize(samples.len() * 2, T::default());
     let mut clipped = 0usize;
@@ -580,12 +662,16 @@ fn quantize<T: Copy + Default>(samples: &[Complex32], gain: f32, out: &mut Vec<T
 /// [−32768, 32767]. `out` is cleared and filled with 2·len values; returns the number of clipped
 /// components (the clipped fraction is that over 2·len). NaN becomes 0.
 pub fn quantize_i16(samples: &[Complex32], gain: f32, out: &mut Vec<i16>) -> usize {
-    quantize(samples, gain, out, i16::MIN as i64, i16::MAX as i64, |c| c as i16)
+    quantize(samples, gain, out, i16::MIN as i64, i16::MAX as i64, |c| {
+        c as i16
+    })
 }
 
 /// As [`quantize_i16`], to int8 saturated to [−128, 127].
 pub fn quantize_i8(samples: &[Complex32], gain: f32, out: &mut Vec<i8>) -> usize {
-    quantize(samples, gain, out, i8::MIN as i64, i8::MAX as i64, |c| c as i8)
+    quantize(samples, gain, out, i8::MIN as i64, i8::MAX as i64, |c| {
+        c as i8
+    })
 }
 
 #[cfg(test)]
@@ -598,11 +684,23 @@ mod tests {
     const IF: f64 = 0.42e6;
 
     fn config(noise_sigma: f64) -> FrontEndConfig {
-        FrontEndConfig { fs_hz: FS, if_hz: IF, noise_sigma, seed: 11, stream_id: 0 }
+        FrontEndConfig {
+            fs_hz: FS,
+            if_hz: IF,
+            noise_sigma,
+            seed: 11,
+            stream_id: 0,
+        }
     }
 
     /// A track of `epochs` epochs at 1 ms from functions of time.
-    fn track(prn: u8, epochs: usize, code: impl Fn(f64) -> f64, carrier: impl Fn(f64) -> f64, amplitude: f32) -> PathTrack {
+    fn track(
+        prn: u8,
+        epochs: usize,
+        code: impl Fn(f64) -> f64,
+        carrier: impl Fn(f64) -> f64,
+        amplitude: f32,
+    ) -> PathTrack {
         let dt = 1e-3;
         let t: Vec<f64> = (0..epochs).map(|k| k as f64 * dt).collect();
         PathTrack {
@@ -625,20 +723,55 @@ mod tests {
     fn with_bits(mut p: PathTrack, seed: u64) -> PathTrack {
         let first = (p.code_chips[0] / CHIPS_PER_BIT).floor() as i64 - 1;
         let last = (p.code_chips[p.len() - 1] / CHIPS_PER_BIT).floor() as i64 + 1;
-        p.bits = (first..=last).map(|i| if hash3(seed, 1, i as u64) & 1 == 0 { 1 } else { -1 }).collect();
+        p.bits = (first..=last)
+            .map(|i| {
+                if hash3(seed, 1, i as u64) & 1 == 0 {
+                    1
+                } else {
+                    -1
+                }
+            })
+            .collect();
         p.bits_first_index = first;
         p
     }
 
     fn scene() -> Vec<PathTrack> {
-        let a = with_bits(track(5, 120, |t| code_rate(1234.0) * t + 300.25, |t| 1234.0 * t + 0.1 + 3.0 * t * t, 0.08), 1);
+        let a = with_bits(
+            track(
+                5,
+                120,
+                |t| code_rate(1234.0) * t + 300.25,
+                |t| 1234.0 * t + 0.1 + 3.0 * t * t,
+                0.08,
+            ),
+            1,
+        );
         // A reflection starting late with a decreasing amplitude and its own Doppler.
-        let mut b = with_bits(track(5, 60, |t| code_rate(1240.0) * t + 280.0, |t| 1240.0 * t - 0.3, 0.03), 1);
+        let mut b = with_bits(
+            track(
+                5,
+                60,
+                |t| code_rate(1240.0) * t + 280.0,
+                |t| 1240.0 * t - 0.3,
+                0.03,
+            ),
+            1,
+        );
         b.t0_s = 0.0123;
         for (k, a) in b.amplitude.iter_mut().enumerate() {
             *a *= 1.0 - k as f32 / 80.0;
         }
-        let c = with_bits(track(12, 120, |t| code_rate(-3100.0) * t + 7.0, |t| -3100.0 * t + 0.7, 0.05), 2);
+        let c = with_bits(
+            track(
+                12,
+                120,
+                |t| code_rate(-3100.0) * t + 7.0,
+                |t| -3100.0 * t + 0.7,
+                0.05,
+            ),
+            2,
+        );
         vec![a, b, c]
     }
 
@@ -656,7 +789,16 @@ mod tests {
         assert_eq!(first, 500_000);
         assert_eq!(whole, joined);
         // Other streams have other noise.
-        let other = synthesize_paths(&paths, &FrontEndConfig { stream_id: 1, ..cfg.clone() }, 0, 1000).unwrap();
+        let other = synthesize_paths(
+            &paths,
+            &FrontEndConfig {
+                stream_id: 1,
+                ..cfg.clone()
+            },
+            0,
+            1000,
+        )
+        .unwrap();
         assert_ne!(&whole[..1000], &other[..]);
     }
 
@@ -675,11 +817,36 @@ mod tests {
             amplitude as f32,
         );
         let ours = synthesize_paths(&[p], &config(0.0), 0, 250_000).unwrap();
-        let sat = ToneSatellite { prn: 7, doppler_hz: doppler, code_phase_chips: delay, cn0_dbhz: cn0, carrier_phase_rad: phase_rad, with_data: false };
-        let tone = synthesize(&[sat], &ToneSignalConfig { fs_hz: FS, if_hz: IF, noise_sigma: 0.0, seed: 1 }, 0, 250_000).unwrap();
-        let worst = ours.iter().zip(&tone).map(|(a, b)| (a - b).norm()).fold(0f32, f32::max);
+        let sat = ToneSatellite {
+            prn: 7,
+            doppler_hz: doppler,
+            code_phase_chips: delay,
+            cn0_dbhz: cn0,
+            carrier_phase_rad: phase_rad,
+            with_data: false,
+        };
+        let tone = synthesize(
+            &[sat],
+            &ToneSignalConfig {
+                fs_hz: FS,
+                if_hz: IF,
+                noise_sigma: 0.0,
+                seed: 1,
+            },
+            0,
+            250_000,
+        )
+        .unwrap();
+        let worst = ours
+            .iter()
+            .zip(&tone)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0f32, f32::max);
         eprintln!("tone comparison: worst |difference| {worst:e}, amplitude {amplitude:e}");
-        assert!(worst < 1e-5 * amplitude as f32, "worst difference {worst} of amplitude {amplitude}");
+        assert!(
+            worst < 1e-5 * amplitude as f32,
+            "worst difference {worst} of amplitude {amplitude}"
+        );
     }
 
     #[test]
@@ -706,8 +873,14 @@ mod tests {
             let t = 0.002 + i as f64 * 0.195 / 20_000.0;
             worst = worst.max((p.carrier_cycles_at(t) - cubic(t)).abs());
         }
-        eprintln!("cubic track (10 m/s³): worst interpolation error {worst:e} cycles, bound {:e}", jerk * 1e-9 / (36.0 * 3f64.sqrt()));
-        assert!(worst <= jerk * 1e-9 / (36.0 * 3f64.sqrt()) * 1.01, "cubic interpolation error {worst} cycles");
+        eprintln!(
+            "cubic track (10 m/s³): worst interpolation error {worst:e} cycles, bound {:e}",
+            jerk * 1e-9 / (36.0 * 3f64.sqrt())
+        );
+        assert!(
+            worst <= jerk * 1e-9 / (36.0 * 3f64.sqrt()) * 1.01,
+            "cubic interpolation error {worst} cycles"
+        );
     }
 
     #[test]
@@ -717,7 +890,9 @@ mod tests {
         let lambda = crate::constants::SPEED_OF_LIGHT_MPS / L1_FREQUENCY_HZ;
         let alpha = 10.0 / lambda;
         let carrier = move |t: f64| -2000.0 * t - 0.5 * alpha * t * t;
-        let code = move |t: f64| code_rate(-2000.0) * t - 0.5 * alpha * t * t * CA_CHIP_RATE_CPS / L1_FREQUENCY_HZ + 50.5;
+        let code = move |t: f64| {
+            code_rate(-2000.0) * t - 0.5 * alpha * t * t * CA_CHIP_RATE_CPS / L1_FREQUENCY_HZ + 50.5
+        };
         let a = 0.1f32;
         let p = track(9, 100, code, carrier, a);
         let out = synthesize_paths(&[p], &config(0.0), 0, 400_000).unwrap();
@@ -735,7 +910,10 @@ mod tests {
             worst = worst.max((Complex64::new(value.re as f64, value.im as f64) - exact).norm());
             checked += 1;
         }
-        eprintln!("quadratic phase (10 m/s²): worst sample error {:e} of amplitude", worst / a as f64);
+        eprintln!(
+            "quadratic phase (10 m/s²): worst sample error {:e} of amplitude",
+            worst / a as f64
+        );
         assert!(checked > 399_000);
         assert!(worst < 1e-4 * a as f64, "worst {worst}");
     }
@@ -781,7 +959,8 @@ mod tests {
     #[test]
     fn bits_modulate_and_missing_bits_are_an_error() {
         let base = track(3, 50, |t| code_rate(0.0) * t, |_| 0.0, 1.0);
-        let plain = synthesize_paths(std::slice::from_ref(&base), &config(0.0), 0, 200_000).unwrap();
+        let plain =
+            synthesize_paths(std::slice::from_ref(&base), &config(0.0), 0, 200_000).unwrap();
         let mut flipped = base.clone();
         flipped.bits = vec![1, -1, 1];
         flipped.bits_first_index = 0;
@@ -803,7 +982,9 @@ mod tests {
         let out = synthesize_paths(&[p], &config(0.0), 0, 70_000).unwrap();
         assert!(out[..10_000].iter().all(|c| c.norm() == 0.0));
         assert!(out[60_000..].iter().all(|c| c.norm() == 0.0));
-        assert!(out[10_000..60_000].iter().all(|c| (c.norm() - 1.0).abs() < 1e-5));
+        assert!(out[10_000..60_000]
+            .iter()
+            .all(|c| (c.norm() - 1.0).abs() < 1e-5));
     }
 
     #[test]
@@ -821,12 +1002,31 @@ mod tests {
         // Standard error of a component's variance estimate: sqrt(2/n)·σ²/2 = 0.0045 (relative
         // 0.22 %); bounds are five standard errors.
         let half = sigma * sigma / 2.0;
-        assert!(((re2 / nf) / half - 1.0).abs() < 0.012, "I variance {}", re2 / nf);
-        assert!(((im2 / nf) / half - 1.0).abs() < 0.012, "Q variance {}", im2 / nf);
-        assert!((cross / nf / half).abs() < 0.008, "I-Q correlation {}", cross / nf / half);
+        assert!(
+            ((re2 / nf) / half - 1.0).abs() < 0.012,
+            "I variance {}",
+            re2 / nf
+        );
+        assert!(
+            ((im2 / nf) / half - 1.0).abs() < 0.012,
+            "Q variance {}",
+            im2 / nf
+        );
+        assert!(
+            (cross / nf / half).abs() < 0.008,
+            "I-Q correlation {}",
+            cross / nf / half
+        );
         // Whiteness: lag-1 correlation.
-        let lag: f64 = samples.windows(2).map(|w| (w[0] * w[1].conj()).re as f64).sum::<f64>() / nf;
-        assert!((lag / (sigma * sigma)).abs() < 0.008, "lag-1 correlation {lag}");
+        let lag: f64 = samples
+            .windows(2)
+            .map(|w| (w[0] * w[1].conj()).re as f64)
+            .sum::<f64>()
+            / nf;
+        assert!(
+            (lag / (sigma * sigma)).abs() < 0.008,
+            "lag-1 correlation {lag}"
+        );
     }
 
     #[test]
@@ -841,7 +1041,10 @@ mod tests {
         ];
         let mut out = Vec::new();
         let clipped = quantize_i16(&samples, 1.0, &mut out);
-        assert_eq!(out, vec![0, 0, 1, -1, 2, -3, 32767, -32768, 32767, -32768, 0, 3]);
+        assert_eq!(
+            out,
+            vec![0, 0, 1, -1, 2, -3, 32767, -32768, 32767, -32768, 0, 3]
+        );
         assert_eq!(clipped, 2);
         let mut out8 = Vec::new();
         let clipped = quantize_i8(&samples[..3], 100.0, &mut out8);
@@ -869,7 +1072,10 @@ mod speed {
                     prn: (i % 32 + 1) as u8,
                     t0_s: 0.0,
                     dt_s: 1e-3,
-                    code_chips: t.iter().map(|t| 1.023e6 * (1.0 + d / 1575.42e6) * t + 10.0 * i as f64).collect(),
+                    code_chips: t
+                        .iter()
+                        .map(|t| 1.023e6 * (1.0 + d / 1575.42e6) * t + 10.0 * i as f64)
+                        .collect(),
                     carrier_cycles: t.iter().map(|t| d * t + 3.0 * t * t).collect(),
                     amplitude: vec![0.05; epochs],
                     bits: vec![1; 60],
@@ -903,28 +1109,52 @@ mod speed {
             let start = std::time::Instant::now();
             for _ in 0..10 {
                 for value in reference.iter_mut() {
-                    *value = Complex32::new(box_muller.gaussian() as f32, box_muller.gaussian() as f32);
+                    *value =
+                        Complex32::new(box_muller.gaussian() as f32, box_muller.gaussian() as f32);
                 }
                 std::hint::black_box(&reference);
             }
             best = best.min(start.elapsed().as_secs_f64());
         }
         eprintln!("noise with Rng::gaussian (as the tone generator): {best:.3} s per s of signal");
-        let samples = synthesize_paths(&paths, &FrontEndConfig { fs_hz: fs, if_hz: 0.42e6, noise_sigma: 1.0, seed: 1, stream_id: 0 }, 0, 500_000).unwrap();
+        let samples = synthesize_paths(
+            &paths,
+            &FrontEndConfig {
+                fs_hz: fs,
+                if_hz: 0.42e6,
+                noise_sigma: 1.0,
+                seed: 1,
+                stream_id: 0,
+            },
+            0,
+            500_000,
+        )
+        .unwrap();
         let mut q = Vec::new();
         let start = std::time::Instant::now();
         for _ in 0..10 {
             std::hint::black_box(quantize_i16(&samples, 700.0, &mut q));
         }
-        eprintln!("int16 quantization: {:.3} s per s of signal", start.elapsed().as_secs_f64());
+        eprintln!(
+            "int16 quantization: {:.3} s per s of signal",
+            start.elapsed().as_secs_f64()
+        );
         for (noise, with_paths) in [(0.0, true), (1.0, false), (1.0, true)] {
-            let cfg = FrontEndConfig { fs_hz: fs, if_hz: 0.42e6, noise_sigma: noise, seed: 1, stream_id: 0 };
+            let cfg = FrontEndConfig {
+                fs_hz: fs,
+                if_hz: 0.42e6,
+                noise_sigma: noise,
+                seed: 1,
+                stream_id: 0,
+            };
             let p = if with_paths { &paths[..] } else { &[][..] };
             let mut s = f64::INFINITY;
             for _ in 0..5 {
                 let start = std::time::Instant::now();
                 for piece in 0..10 {
-                    std::hint::black_box(synthesize_paths(p, &cfg, piece * 500_000, 500_000).unwrap());
+                    std::hint::black_box(
+                        synthesize_paths(p, &cfg, piece * 500_000, 500_000).unwrap(),
+                    );
                 }
                 s = s.min(start.elapsed().as_secs_f64());
             }

@@ -65,7 +65,11 @@ pub fn synthesize(
     count: usize,
 ) -> Result<Vec<Complex32>, String> {
     // Without noise, C/N0 refers to the noise density of σ = 1.
-    let reference_sigma = if config.noise_sigma > 0.0 { config.noise_sigma } else { 1.0 };
+    let reference_sigma = if config.noise_sigma > 0.0 {
+        config.noise_sigma
+    } else {
+        1.0
+    };
     let noise_n0 = reference_sigma.powi(2) / config.fs_hz;
     let mut out = vec![Complex32::new(0.0, 0.0); count];
     for sat in satellites {
@@ -84,7 +88,9 @@ pub fn synthesize(
                 // (f64 drift stays below 1e-12 rad) and rotate to this sample, so that a signal made
                 // in pieces equals the signal made at once, bit for bit.
                 let restart = absolute - absolute % PHASOR_RESTART;
-                let phase = 2.0 * std::f64::consts::PI * (restart as f64 * cycles_per_sample).rem_euclid(1.0)
+                let phase = 2.0
+                    * std::f64::consts::PI
+                    * (restart as f64 * cycles_per_sample).rem_euclid(1.0)
                     + sat.carrier_phase_rad;
                 phasor = Complex64::from_polar(amplitude, phase);
                 for _ in restart..absolute {
@@ -95,7 +101,11 @@ pub fn synthesize(
             let chip = chip_count.rem_euclid(CA_CODE_LENGTH as f64) as usize;
             let mut level = code[chip.min(CA_CODE_LENGTH - 1)] as f32;
             if sat.with_data {
-                level *= data_bit(config.seed, sat.prn, (chip_count / chips_per_bit).floor() as i64);
+                level *= data_bit(
+                    config.seed,
+                    sat.prn,
+                    (chip_count / chips_per_bit).floor() as i64,
+                );
             }
             *value += Complex32::new(phasor.re as f32, phasor.im as f32) * level;
             phasor *= step;
@@ -115,7 +125,8 @@ pub fn synthesize(
             }
             let block_end = ((block + 1) * BLOCK).min(end);
             for k in index..block_end {
-                let noise = Complex32::new(rng.gaussian() as f32, rng.gaussian() as f32) * per_component;
+                let noise =
+                    Complex32::new(rng.gaussian() as f32, rng.gaussian() as f32) * per_component;
                 out[(k - first_sample) as usize] += noise;
             }
             index = block_end;
@@ -129,7 +140,12 @@ mod tests {
     use super::*;
 
     fn config() -> ToneSignalConfig {
-        ToneSignalConfig { fs_hz: 5e6, if_hz: 0.42e6, noise_sigma: 1.0, seed: 3 }
+        ToneSignalConfig {
+            fs_hz: 5e6,
+            if_hz: 0.42e6,
+            noise_sigma: 1.0,
+            seed: 3,
+        }
     }
 
     #[test]
@@ -160,11 +176,17 @@ mod tests {
             carrier_phase_rad: 0.0,
             with_data: false,
         }];
-        let cfg = ToneSignalConfig { noise_sigma: 0.0, ..config() };
+        let cfg = ToneSignalConfig {
+            noise_sigma: 0.0,
+            ..config()
+        };
         let clean = synthesize(&sats, &cfg, 0, 5000).unwrap();
         let power: f64 = clean.iter().map(|c| c.norm_sqr() as f64).sum::<f64>() / 5000.0;
         let expected = 1e5 / 5e6;
-        assert!((power / expected - 1.0).abs() < 1e-3, "{power} vs {expected}");
+        assert!(
+            (power / expected - 1.0).abs() < 1e-3,
+            "{power} vs {expected}"
+        );
     }
 
     #[test]

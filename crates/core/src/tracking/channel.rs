@@ -12,14 +12,18 @@
 
 use num_complex::{Complex32, Complex64};
 
-use super::discriminators::{costas_atan, dll_envelope, dll_power, freq_atan, freq_atan2, phase_atan2};
+use super::discriminators::{
+    costas_atan, dll_envelope, dll_power, freq_atan, freq_atan2, phase_atan2,
+};
 use super::lock::{M2m4Estimator, NwprEstimator, Smoothed};
 use super::loop_filter::{CarrierLoopDesign, CarrierLoopFilter, CodeLoopFilter};
-use super::state_machine::{default_table, FreqDiscriminator, Indicators, StateMachine, TrackState};
+use super::state_machine::{
+    default_table, FreqDiscriminator, Indicators, StateMachine, TrackState,
+};
 use super::{DllDiscriminator, TrackingConfig};
 use crate::codes::ca_code;
-use crate::replica::wipe_carrier;
 use crate::constants::{CA_CHIP_RATE_CPS, CA_CODE_LENGTH, CODE_PERIODS_PER_BIT, L1_FREQUENCY_HZ};
+use crate::replica::wipe_carrier;
 
 const PAD: usize = 3;
 const FRAC: f64 = 4294967296.0; // 2^32
@@ -276,7 +280,11 @@ impl TrackingChannel {
 
     /// Consume `samples` (stream indices `first_sample_index`..) and return one record per
     /// integration completed. Blocks must be contiguous; any length is fine.
-    pub fn process(&mut self, samples: &[Complex32], first_sample_index: u64) -> Result<Vec<EpochOutput>, String> {
+    pub fn process(
+        &mut self,
+        samples: &[Complex32],
+        first_sample_index: u64,
+    ) -> Result<Vec<EpochOutput>, String> {
         if let Some(expected) = self.expected_next {
             if first_sample_index != expected {
                 return Err(format!(
@@ -322,7 +330,9 @@ impl TrackingChannel {
                 continue;
             }
             let step = self.code_rate_cps / self.fs_hz;
-            let n = ((CA_CODE_LENGTH as f64 - self.code_phase) / step).ceil().max(1.0) as u64;
+            let n = ((CA_CODE_LENGTH as f64 - self.code_phase) / step)
+                .ceil()
+                .max(1.0) as u64;
             if self.pos + n > end {
                 break;
             }
@@ -334,7 +344,11 @@ impl TrackingChannel {
                 let o = (self.pos - self.buf_start) as usize;
                 &self.buf[o..o + n as usize]
             } else {
-                joined = [&self.buf[(self.pos - self.buf_start) as usize..], &samples[..(self.pos + n - first) as usize]].concat();
+                joined = [
+                    &self.buf[(self.pos - self.buf_start) as usize..],
+                    &samples[..(self.pos + n - first) as usize],
+                ]
+                .concat();
                 &joined
             };
             let corr = self.correlate(segment, &mut scratch, step);
@@ -344,10 +358,15 @@ impl TrackingChannel {
         }
         self.scratch = scratch;
         // Keep what future periods need: the stream from the next period on.
-        let keep_from = if self.started { self.pos.clamp(self.buf_start, end) } else { self.buf_start };
+        let keep_from = if self.started {
+            self.pos.clamp(self.buf_start, end)
+        } else {
+            self.buf_start
+        };
         if keep_from >= first {
             self.buf.clear();
-            self.buf.extend_from_slice(&samples[(keep_from - first) as usize..]);
+            self.buf
+                .extend_from_slice(&samples[(keep_from - first) as usize..]);
         } else {
             self.buf.drain(..(keep_from - self.buf_start) as usize);
             self.buf.extend_from_slice(samples);
@@ -359,10 +378,21 @@ impl TrackingChannel {
     /// Early, prompt (two halves) and late correlations of one code period, `samples`: first the carrier wipe-off into a scratch buffer (four interleaved
     /// phasors so that the rotations do not form one long dependency chain), then the code replicas
     /// from the 32.32 fixed-point code NCO.
-    fn correlate(&self, samples: &[Complex32], scratch: &mut Vec<Complex32>, step: f64) -> Correlation {
+    fn correlate(
+        &self,
+        samples: &[Complex32],
+        scratch: &mut Vec<Complex32>,
+        step: f64,
+    ) -> Correlation {
         let n = samples.len();
-        let start_cycles = (self.pos as f64 * (self.if_hz / self.fs_hz)).rem_euclid(1.0) + self.carrier_cycles.rem_euclid(1.0);
-        wipe_carrier(samples, start_cycles, (self.if_hz + self.doppler_hz) / self.fs_hz, scratch);
+        let start_cycles = (self.pos as f64 * (self.if_hz / self.fs_hz)).rem_euclid(1.0)
+            + self.carrier_cycles.rem_euclid(1.0);
+        wipe_carrier(
+            samples,
+            start_cycles,
+            (self.if_hz + self.doppler_hz) / self.fs_hz,
+            scratch,
+        );
         let mut phase = ((self.code_phase + PAD as f64) * FRAC) as u64;
         let step_fx = (step * FRAC).round() as u64;
         let offset = (self.config.correlator_offset_chips * FRAC).round() as u64;
@@ -371,7 +401,11 @@ impl TrackingChannel {
         let half = n / 2;
         let mut sums = [[Complex32::new(0.0, 0.0); 3]; 2];
         for (h, range) in [(0usize, 0..half), (1usize, half..n)] {
-            let (mut e, mut p, mut l) = (Complex32::new(0.0, 0.0), Complex32::new(0.0, 0.0), Complex32::new(0.0, 0.0));
+            let (mut e, mut p, mut l) = (
+                Complex32::new(0.0, 0.0),
+                Complex32::new(0.0, 0.0),
+                Complex32::new(0.0, 0.0),
+            );
             for &bb in &scratch[range] {
                 // Indices stay below 1023 + 2·PAD + 1 < CODE_TABLE; the mask only removes the checks.
                 let ci = code[(phase >> 32) as usize & MASK];
@@ -415,8 +449,20 @@ impl TrackingChannel {
                 self.histogram_ms += 1;
             }
             if self.histogram_ms >= self.config.bit_sync_bits * CODE_PERIODS_PER_BIT as u32 {
-                let (best, &count) = self.histogram.iter().enumerate().max_by_key(|(_, c)| **c).unwrap();
-                let second = self.histogram.iter().enumerate().filter(|(i, _)| *i != best).map(|(_, c)| *c).max().unwrap_or(0);
+                let (best, &count) = self
+                    .histogram
+                    .iter()
+                    .enumerate()
+                    .max_by_key(|(_, c)| **c)
+                    .unwrap();
+                let second = self
+                    .histogram
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != best)
+                    .map(|(_, c)| *c)
+                    .max()
+                    .unwrap_or(0);
                 if count >= 5 && count >= 2 * second.max(1) {
                     self.bit_synced = true;
                     self.bit_edge = best as u64;
@@ -431,7 +477,9 @@ impl TrackingChannel {
         // C/N0 estimators on 1-ms prompts: NWPR on bit-aligned blocks once synchronized, M2M4 always.
         self.m2m4.push(prompt);
         if self.bit_synced {
-            if (k + CODE_PERIODS_PER_BIT as u64 - self.bit_edge).is_multiple_of(CODE_PERIODS_PER_BIT as u64) {
+            if (k + CODE_PERIODS_PER_BIT as u64 - self.bit_edge)
+                .is_multiple_of(CODE_PERIODS_PER_BIT as u64)
+            {
                 self.nwpr.restart_block();
             }
             self.nwpr.push(prompt);
@@ -440,7 +488,12 @@ impl TrackingChannel {
         // Integration.
         if self.acc_ms == 0 {
             let kk = self.config.coherent_ms as u64;
-            self.acc_target = if long && self.bit_synced && (k + 20 * kk - self.bit_edge).is_multiple_of(kk) { kk as u32 } else { 1 };
+            self.acc_target =
+                if long && self.bit_synced && (k + 20 * kk - self.bit_edge).is_multiple_of(kk) {
+                    kk as u32
+                } else {
+                    1
+                };
             self.acc_first_ms = k;
         }
         self.acc_e += corr.early;
@@ -459,16 +512,29 @@ impl TrackingChannel {
         let p = self.acc_p;
         let (e, l) = (self.acc_e, self.acc_l);
         let row = self.machine.row().clone();
-        let phase_error = if self.config.costas { costas_atan(p) } else { phase_atan2(p) };
-        let same_length_prev = self.prev_prompt.filter(|(_, len)| *len == self.acc_target).map(|(q, _)| q);
+        let phase_error = if self.config.costas {
+            costas_atan(p)
+        } else {
+            phase_atan2(p)
+        };
+        let same_length_prev = self
+            .prev_prompt
+            .filter(|(_, len)| *len == self.acc_target)
+            .map(|(q, _)| q);
         let freq_error = match row.freq_discriminator {
             FreqDiscriminator::None => 0.0,
-            FreqDiscriminator::IntraEpochAtan2 => freq_atan2(self.acc_first, self.acc_second, t / 2.0),
-            FreqDiscriminator::InterEpochAtan => same_length_prev.map_or(0.0, |q| freq_atan(q, p, t)),
+            FreqDiscriminator::IntraEpochAtan2 => {
+                freq_atan2(self.acc_first, self.acc_second, t / 2.0)
+            }
+            FreqDiscriminator::InterEpochAtan => {
+                same_length_prev.map_or(0.0, |q| freq_atan(q, p, t))
+            }
         };
         let alpha = (t * 1e3 / self.config.indicator_time_ms).min(1.0);
         // A new integration length restarts the smoothing (the powers scale with T²).
-        let restart = self.prev_prompt.is_some_and(|(_, len)| len != self.acc_target);
+        let restart = self
+            .prev_prompt
+            .is_some_and(|(_, len)| len != self.acc_target);
         for s in [&mut self.nbd, &mut self.nbp, &mut self.fld, &mut self.flp] {
             s.alpha = if restart { 1.0 } else { alpha };
         }
@@ -501,12 +567,22 @@ impl TrackingChannel {
                     fll_order: row.fll.map_or(self.config.fll_order, |x| x.0),
                     fll_bn_hz: row.fll.map_or(0.0, |x| x.1),
                 };
-                self.doppler_hz = self.carrier_filter.update(&design, phase_error, freq_error, t);
+                self.doppler_hz = self
+                    .carrier_filter
+                    .update(&design, phase_error, freq_error, t);
             }
-            self.code_rate_cps = CA_CHIP_RATE_CPS * (1.0 + self.doppler_hz / L1_FREQUENCY_HZ) + self.dll_correction_cps;
+            self.code_rate_cps = CA_CHIP_RATE_CPS * (1.0 + self.doppler_hz / L1_FREQUENCY_HZ)
+                + self.dll_correction_cps;
         }
         // NWPR needs phase coherence over its 20-ms blocks: only in the PLL state (M2M4 otherwise).
-        self.cn0_dbhz = if self.bit_synced && row.state == TrackState::Pll && self.nwpr.blocks() >= 5 { self.nwpr.cn0_dbhz() } else if self.m2m4.len() >= 20 { self.m2m4.cn0_dbhz() } else { f64::NAN };
+        self.cn0_dbhz =
+            if self.bit_synced && row.state == TrackState::Pll && self.nwpr.blocks() >= 5 {
+                self.nwpr.cn0_dbhz()
+            } else if self.m2m4.len() >= 20 {
+                self.m2m4.cn0_dbhz()
+            } else {
+                f64::NAN
+            };
         let pli = ratio(self.nbd.value, self.nbp.value);
         let fli = ratio(self.fld.value, self.flp.value);
         // SNR-compensated indicators for the state machine: E[I²−Q²]/E[I²+Q²] = cos 2φ·s/(1+s) and
@@ -522,7 +598,11 @@ impl TrackingChannel {
         let indicators = Indicators {
             pli: pli_c,
             fli: fli_c,
-            cn0_dbhz: if self.cn0_dbhz.is_nan() { 99.0 } else { self.cn0_dbhz },
+            cn0_dbhz: if self.cn0_dbhz.is_nan() {
+                99.0
+            } else {
+                self.cn0_dbhz
+            },
         };
         let integration_ms = self.acc_target;
         let state_before = self.machine.state();
@@ -563,9 +643,28 @@ mod tests {
     use super::*;
     use crate::synth::tone::{synthesize, ToneSatellite, ToneSignalConfig};
 
-    fn signal(doppler: f64, delay: f64, cn0: f64, ms: usize, fs: f64, data: bool) -> Vec<Complex32> {
-        let sat = ToneSatellite { prn: 5, doppler_hz: doppler, code_phase_chips: delay, cn0_dbhz: cn0, carrier_phase_rad: 0.4, with_data: data };
-        let cfg = ToneSignalConfig { fs_hz: fs, if_hz: 0.25e6, noise_sigma: 1.0, seed: 3 };
+    fn signal(
+        doppler: f64,
+        delay: f64,
+        cn0: f64,
+        ms: usize,
+        fs: f64,
+        data: bool,
+    ) -> Vec<Complex32> {
+        let sat = ToneSatellite {
+            prn: 5,
+            doppler_hz: doppler,
+            code_phase_chips: delay,
+            cn0_dbhz: cn0,
+            carrier_phase_rad: 0.4,
+            with_data: data,
+        };
+        let cfg = ToneSignalConfig {
+            fs_hz: fs,
+            if_hz: 0.25e6,
+            noise_sigma: 1.0,
+            seed: 3,
+        };
         synthesize(&[sat], &cfg, 0, (fs * ms as f64 * 1e-3) as usize).unwrap()
     }
 
@@ -574,7 +673,15 @@ mod tests {
         let fs = 2.046e6;
         let x = signal(1200.0, 300.3, 45.0, 1500, fs, true);
         let run = |chunks: &[usize]| {
-            let mut ch = TrackingChannel::new(5, fs, 0.25e6, 1200.0 + 80.0, 300.3 + 0.3, TrackingConfig::default()).unwrap();
+            let mut ch = TrackingChannel::new(
+                5,
+                fs,
+                0.25e6,
+                1200.0 + 80.0,
+                300.3 + 0.3,
+                TrackingConfig::default(),
+            )
+            .unwrap();
             let mut out = Vec::new();
             let mut at = 0usize;
             let mut i = 0;
@@ -593,13 +700,22 @@ mod tests {
             assert_eq!(format!("{u:?}"), format!("{v:?}"), "record {i}");
         }
         let last = a.last().unwrap();
-        assert!(matches!(last.state, TrackState::FllPll | TrackState::Pll), "{:?}", last.state);
-        assert!((last.doppler_hz - 1200.0).abs() < 5.0, "{}", last.doppler_hz);
+        assert!(
+            matches!(last.state, TrackState::FllPll | TrackState::Pll),
+            "{:?}",
+            last.state
+        );
+        assert!(
+            (last.doppler_hz - 1200.0).abs() < 5.0,
+            "{}",
+            last.doppler_hz
+        );
     }
 
     #[test]
     fn contiguity_is_checked() {
-        let mut ch = TrackingChannel::new(5, 2.046e6, 0.0, 0.0, 0.0, TrackingConfig::default()).unwrap();
+        let mut ch =
+            TrackingChannel::new(5, 2.046e6, 0.0, 0.0, 0.0, TrackingConfig::default()).unwrap();
         ch.process(&[Complex32::new(0.0, 0.0); 100], 0).unwrap();
         assert!(ch.process(&[Complex32::new(0.0, 0.0); 100], 50).is_err());
     }
@@ -615,18 +731,37 @@ mod speed {
     #[ignore]
     fn tracking_speed() {
         let fs = 5e6;
-        let sat = ToneSatellite { prn: 3, doppler_hz: 1500.0, code_phase_chips: 100.0, cn0_dbhz: 45.0, carrier_phase_rad: 0.0, with_data: true };
-        let cfg = ToneSignalConfig { fs_hz: fs, if_hz: 0.42e6, noise_sigma: 1.0, seed: 1 };
+        let sat = ToneSatellite {
+            prn: 3,
+            doppler_hz: 1500.0,
+            code_phase_chips: 100.0,
+            cn0_dbhz: 45.0,
+            carrier_phase_rad: 0.0,
+            with_data: true,
+        };
+        let cfg = ToneSignalConfig {
+            fs_hz: fs,
+            if_hz: 0.42e6,
+            noise_sigma: 1.0,
+            seed: 1,
+        };
         let x = synthesize(&[sat], &cfg, 0, 5_000_000).unwrap();
         let mut best = f64::INFINITY;
         for _ in 0..5 {
-            let mut ch = TrackingChannel::new(3, fs, 0.42e6, 1510.0, 100.1, TrackingConfig::default()).unwrap();
+            let mut ch =
+                TrackingChannel::new(3, fs, 0.42e6, 1510.0, 100.1, TrackingConfig::default())
+                    .unwrap();
             let t = std::time::Instant::now();
             for (i, block) in x.chunks(500_000).enumerate() {
                 ch.process(block, (i * 500_000) as u64).unwrap();
             }
             best = best.min(t.elapsed().as_secs_f64());
         }
-        println!("one channel, 1 s at 5 MHz: {:.1} ms ({:.2} ns/sample); 10 channels: {:.1}x real time", best * 1e3, best / 5e6 * 1e9, 1.0 / (10.0 * best));
+        println!(
+            "one channel, 1 s at 5 MHz: {:.1} ms ({:.2} ns/sample); 10 channels: {:.1}x real time",
+            best * 1e3,
+            best / 5e6 * 1e9,
+            1.0 / (10.0 * best)
+        );
     }
 }

@@ -9,7 +9,11 @@ use num_complex::Complex64;
 /// Costas phase discriminator atan(Q/I), cycles, in (−¼, ¼]: insensitive to data-bit sign.
 pub fn costas_atan(p: Complex64) -> f64 {
     if p.re == 0.0 {
-        return if p.im == 0.0 { 0.0 } else { 0.25 * p.im.signum() };
+        return if p.im == 0.0 {
+            0.0
+        } else {
+            0.25 * p.im.signum()
+        };
     }
     (p.im / p.re).atan() / std::f64::consts::TAU
 }
@@ -103,9 +107,13 @@ mod tests {
                 let amp = Complex64::from_polar(5.0, 1.1);
                 let e = amp * triangle(delta - d);
                 let l = amp * triangle(delta + d);
-                assert!((dll_envelope(e, l, d) - delta).abs() < 1e-12, "d {d} δ {delta}");
+                assert!(
+                    (dll_envelope(e, l, d) - delta).abs() < 1e-12,
+                    "d {d} δ {delta}"
+                );
                 // power form: exact closed form (1−d)/2·(E²−L²)/(E²+L²) with E,L = 1−d ± δ
-                let closed = 0.5 * (1.0 - d) * (4.0 * (1.0 - d) * delta) / (2.0 * (1.0 - d).powi(2) + 2.0 * delta * delta);
+                let closed = 0.5 * (1.0 - d) * (4.0 * (1.0 - d) * delta)
+                    / (2.0 * (1.0 - d).powi(2) + 2.0 * delta * delta);
                 assert!((dll_power(e, l, d) - closed).abs() < 1e-12);
                 if delta.abs() < 0.05 {
                     assert!((dll_power(e, l, d) - delta).abs() < 0.02 * d.max(delta.abs()) + 1e-3);

@@ -70,7 +70,16 @@ pub struct NwprEstimator {
 
 impl NwprEstimator {
     pub fn new(m: usize, k: usize, t_s: f64) -> Self {
-        NwprEstimator { m, k, t_s, sum: Complex64::new(0.0, 0.0), wide: 0.0, count: 0, ratios: VecDeque::new(), ratio_sum: 0.0 }
+        NwprEstimator {
+            m,
+            k,
+            t_s,
+            sum: Complex64::new(0.0, 0.0),
+            wide: 0.0,
+            count: 0,
+            ratios: VecDeque::new(),
+            ratio_sum: 0.0,
+        }
     }
 
     /// Restart the current block (to align blocks with bit edges); keeps finished blocks.
@@ -92,7 +101,11 @@ impl NwprEstimator {
         self.wide += p.norm_sqr();
         self.count += 1;
         if self.count == self.m {
-            let np = if self.wide > 0.0 { self.sum.norm_sqr() / self.wide } else { 1.0 };
+            let np = if self.wide > 0.0 {
+                self.sum.norm_sqr() / self.wide
+            } else {
+                1.0
+            };
             self.ratios.push_back(np);
             self.ratio_sum += np;
             if self.ratios.len() > self.k {
@@ -134,7 +147,13 @@ pub struct M2m4Estimator {
 
 impl M2m4Estimator {
     pub fn new(window: usize, t_s: f64) -> Self {
-        M2m4Estimator { window: window.max(2), t_s, powers: VecDeque::new(), m2: 0.0, m4: 0.0 }
+        M2m4Estimator {
+            window: window.max(2),
+            t_s,
+            powers: VecDeque::new(),
+            m2: 0.0,
+            m4: 0.0,
+        }
     }
 
     pub fn reset(&mut self) {
@@ -199,7 +218,8 @@ mod tests {
                     bit = -bit;
                 }
                 let phase = 0.3 + 0.001 * k as f64;
-                Complex64::from_polar(amp * bit, phase) + Complex64::new(rng.gaussian() * s, rng.gaussian() * s)
+                Complex64::from_polar(amp * bit, phase)
+                    + Complex64::new(rng.gaussian() * s, rng.gaussian() * s)
             })
             .collect()
     }
@@ -214,12 +234,20 @@ mod tests {
                 nwpr.push(x);
                 m2m4.push(x);
             }
-            assert!((nwpr.cn0_dbhz() - cn0).abs() < 0.5, "NWPR {cn0}: {}", nwpr.cn0_dbhz());
+            assert!(
+                (nwpr.cn0_dbhz() - cn0).abs() < 0.5,
+                "NWPR {cn0}: {}",
+                nwpr.cn0_dbhz()
+            );
             // M2M4 on 1-ms prompts (the estimate before bit synchronization) is biased low below a
             // prompt SNR of about 0 dB (1.5 dB at 25 dB-Hz): checked from 30 dB-Hz; NWPR, the estimate
             // in the PLL state, from 25.
             if cn0 >= 30.0 {
-                assert!((m2m4.cn0_dbhz() - cn0).abs() < 0.5, "M2M4 {cn0}: {}", m2m4.cn0_dbhz());
+                assert!(
+                    (m2m4.cn0_dbhz() - cn0).abs() < 0.5,
+                    "M2M4 {cn0}: {}",
+                    m2m4.cn0_dbhz()
+                );
             }
         }
     }

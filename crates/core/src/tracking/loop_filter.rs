@@ -76,7 +76,13 @@ pub struct CarrierLoopFilter {
 impl CarrierLoopFilter {
     /// A filter whose output starts at `doppler_hz` (the acquisition's Doppler).
     pub fn new(doppler_hz: f64) -> Self {
-        CarrierLoopFilter { acceleration: Integrator::default(), velocity: Integrator { value: doppler_hz, last_input: 0.0 } }
+        CarrierLoopFilter {
+            acceleration: Integrator::default(),
+            velocity: Integrator {
+                value: doppler_hz,
+                last_input: 0.0,
+            },
+        }
     }
 
     /// The current frequency-rate state, Hz/s.
@@ -86,9 +92,23 @@ impl CarrierLoopFilter {
 
     /// One update with phase error `phase_error_cycles` and frequency error `freq_error_hz` over an
     /// integration of `t_s` seconds; returns the NCO Doppler, Hz, for the next integration.
-    pub fn update(&mut self, design: &CarrierLoopDesign, phase_error_cycles: f64, freq_error_hz: f64, t_s: f64) -> f64 {
-        let ep = if design.pll_bn_hz > 0.0 { phase_error_cycles } else { 0.0 };
-        let ef = if design.fll_bn_hz > 0.0 { freq_error_hz } else { 0.0 };
+    pub fn update(
+        &mut self,
+        design: &CarrierLoopDesign,
+        phase_error_cycles: f64,
+        freq_error_hz: f64,
+        t_s: f64,
+    ) -> f64 {
+        let ep = if design.pll_bn_hz > 0.0 {
+            phase_error_cycles
+        } else {
+            0.0
+        };
+        let ef = if design.fll_bn_hz > 0.0 {
+            freq_error_hz
+        } else {
+            0.0
+        };
         let wp = natural_frequency(design.pll_order, design.pll_bn_hz);
         let wf = natural_frequency(design.fll_order, design.fll_bn_hz);
         // Inputs of the acceleration integrator, the velocity integrator and the direct path.
@@ -112,13 +132,16 @@ impl CarrierLoopFilter {
                 vel_in += A2 * wf * ef;
             }
         }
-        let uses_acceleration = design.pll_order >= 3 || (design.fll_bn_hz > 0.0 && design.fll_order >= 2);
+        let uses_acceleration =
+            design.pll_order >= 3 || (design.fll_bn_hz > 0.0 && design.fll_order >= 2);
         let acc = if uses_acceleration || acc_in != 0.0 {
             self.acceleration.update(acc_in, t_s)
         } else {
             self.acceleration.value
         };
-        let vel = self.velocity.update(vel_in + if uses_acceleration { acc } else { 0.0 }, t_s);
+        let vel = self
+            .velocity
+            .update(vel_in + if uses_acceleration { acc } else { 0.0 }, t_s);
         vel + direct
     }
 }
@@ -148,7 +171,11 @@ impl CodeLoopFilter {
 /// Returns (h_phase, h_freq): the replica phase (cycles) response to a unit phase impulse (cycles) at
 /// the discriminator input, and the NCO frequency × T (cycles per integration) response to the same
 /// impulse applied as discriminator noise.
-pub fn closed_loop_impulse(design: &CarrierLoopDesign, t_s: f64, steps: usize) -> (Vec<f64>, Vec<f64>) {
+pub fn closed_loop_impulse(
+    design: &CarrierLoopDesign,
+    t_s: f64,
+    steps: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let mut filter = CarrierLoopFilter::new(0.0);
     let mut start_phase = 0.0; // replica phase at the start of integration k
     let mut freq = 0.0; // NCO frequency during integration k
@@ -170,9 +197,14 @@ pub fn closed_loop_impulse(design: &CarrierLoopDesign, t_s: f64, steps: usize) -
 /// One-sided closed-loop noise bandwidth of the discrete loop, Hz: Bn = (1/2T)·Σ h_k² (Parseval
 /// applied to ∫₀^{1/2T} |H(e^{j2πfT})|² df). Infinite when the loop is unstable.
 pub fn noise_bandwidth(design: &CarrierLoopDesign, t_s: f64) -> f64 {
-    let steps = (200.0 / (design.pll_bn_hz.max(0.1) * t_s)).ceil().max(2000.0) as usize;
+    let steps = (200.0 / (design.pll_bn_hz.max(0.1) * t_s))
+        .ceil()
+        .max(2000.0) as usize;
     let (h, _) = closed_loop_impulse(design, t_s, steps.min(2_000_000));
-    let tail: f64 = h[h.len() * 9 / 10..].iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let tail: f64 = h[h.len() * 9 / 10..]
+        .iter()
+        .map(|x| x.abs())
+        .fold(0.0, f64::max);
     if !tail.is_finite() || tail > 1e-6 {
         return f64::INFINITY;
     }
@@ -184,7 +216,9 @@ pub fn noise_bandwidth(design: &CarrierLoopDesign, t_s: f64) -> f64 {
 /// frequency × T (cycles per integration). With it the Doppler jitter of a Costas PLL is Equation 3-5,
 /// σ_f = (1/T)·√(B_d/(C/N0)·(1 + 1/(2T·C/N0))) rad/s (divide by 2π for Hz).
 pub fn doppler_bandwidth(design: &CarrierLoopDesign, t_s: f64) -> f64 {
-    let steps = (200.0 / (design.pll_bn_hz.max(0.1) * t_s)).ceil().max(2000.0) as usize;
+    let steps = (200.0 / (design.pll_bn_hz.max(0.1) * t_s))
+        .ceil()
+        .max(2000.0) as usize;
     let (_, hf) = closed_loop_impulse(design, t_s, steps.min(2_000_000));
     hf.iter().map(|x| x * x).sum::<f64>() / (2.0 * t_s)
 }
@@ -201,7 +235,12 @@ mod tests {
     use super::*;
 
     fn pll(order: u8, bn: f64) -> CarrierLoopDesign {
-        CarrierLoopDesign { pll_order: order, pll_bn_hz: bn, fll_order: 2, fll_bn_hz: 0.0 }
+        CarrierLoopDesign {
+            pll_order: order,
+            pll_bn_hz: bn,
+            fll_order: 2,
+            fll_bn_hz: 0.0,
+        }
     }
 
     #[test]
@@ -212,7 +251,10 @@ mod tests {
             for &(bn, t) in &[(15.0, 1e-3), (5.0, 1e-3), (10.0, 1e-3), (2.0, 4e-3)] {
                 let measured = noise_bandwidth(&pll(order, bn), t);
                 let ratio = measured / bn;
-                assert!((ratio - 1.0).abs() < 0.10, "order {order} Bn {bn} T {t}: measured {measured:.3} Hz, ratio {ratio:.3}");
+                assert!(
+                    (ratio - 1.0).abs() < 0.10,
+                    "order {order} Bn {bn} T {t}: measured {measured:.3} Hz, ratio {ratio:.3}"
+                );
             }
         }
     }
@@ -273,7 +315,12 @@ mod tests {
 
     #[test]
     fn fll_alone_converges_to_the_frequency() {
-        let design = CarrierLoopDesign { pll_order: 3, pll_bn_hz: 0.0, fll_order: 2, fll_bn_hz: 8.0 };
+        let design = CarrierLoopDesign {
+            pll_order: 3,
+            pll_bn_hz: 0.0,
+            fll_order: 2,
+            fll_bn_hz: 8.0,
+        };
         let mut f = CarrierLoopFilter::new(100.0);
         let mut freq = 100.0;
         for _ in 0..3000 {

@@ -144,16 +144,28 @@ impl TrackingConfig {
             }
         }
         if !(self.correlator_offset_chips > 0.0 && self.correlator_offset_chips < 1.0) {
-            return Err(format!("correlator_offset_chips must be between 0 and 1 chip, not {}", self.correlator_offset_chips));
+            return Err(format!(
+                "correlator_offset_chips must be between 0 and 1 chip, not {}",
+                self.correlator_offset_chips
+            ));
         }
         if self.coherent_ms == 0 || 20 % self.coherent_ms != 0 {
-            return Err(format!("coherent_ms must divide 20 (1, 2, 4, 5, 10 or 20), not {}", self.coherent_ms));
+            return Err(format!(
+                "coherent_ms must divide 20 (1, 2, 4, 5, 10 or 20), not {}",
+                self.coherent_ms
+            ));
         }
         if self.bit_sync_bits < 5 {
-            return Err(format!("bit_sync_bits must be at least 5, not {}", self.bit_sync_bits));
+            return Err(format!(
+                "bit_sync_bits must be at least 5, not {}",
+                self.bit_sync_bits
+            ));
         }
         if self.cn0_window_ms < 20 {
-            return Err(format!("cn0_window_ms must be at least 20, not {}", self.cn0_window_ms));
+            return Err(format!(
+                "cn0_window_ms must be at least 20, not {}",
+                self.cn0_window_ms
+            ));
         }
         Ok(())
     }

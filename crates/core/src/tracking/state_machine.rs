@@ -64,9 +64,17 @@ pub enum Condition {
     /// The channel has been in the state at least this long, ms.
     Elapsed(u32),
     /// metric ≥ threshold continuously for at least `hold_ms`.
-    AtLeast { metric: Metric, threshold: f64, hold_ms: u32 },
+    AtLeast {
+        metric: Metric,
+        threshold: f64,
+        hold_ms: u32,
+    },
     /// metric < threshold continuously for at least `hold_ms`.
-    Below { metric: Metric, threshold: f64, hold_ms: u32 },
+    Below {
+        metric: Metric,
+        threshold: f64,
+        hold_ms: u32,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -99,7 +107,11 @@ pub fn default_table(c: &TrackingConfig) -> Vec<StateRow> {
     use Metric::*;
     let lost_on_cn0 = Transition {
         to: TrackState::Lost,
-        when: vec![Below { metric: Cn0, threshold: c.cn0_lost_dbhz, hold_ms: c.lost_hold_ms }],
+        when: vec![Below {
+            metric: Cn0,
+            threshold: c.cn0_lost_dbhz,
+            hold_ms: c.lost_hold_ms,
+        }],
     };
     vec![
         StateRow {
@@ -110,7 +122,10 @@ pub fn default_table(c: &TrackingConfig) -> Vec<StateRow> {
             freq_discriminator: FreqDiscriminator::IntraEpochAtan2,
             long_integration: false,
             bit_sync: false,
-            transitions: vec![Transition { to: TrackState::Fll, when: vec![Elapsed(c.pullin_ms)] }],
+            transitions: vec![Transition {
+                to: TrackState::Fll,
+                when: vec![Elapsed(c.pullin_ms)],
+            }],
         },
         StateRow {
             state: TrackState::Fll,
@@ -123,9 +138,19 @@ pub fn default_table(c: &TrackingConfig) -> Vec<StateRow> {
             transitions: vec![
                 Transition {
                     to: TrackState::FllPll,
-                    when: vec![Elapsed(c.fll_min_ms), AtLeast { metric: Fli, threshold: c.fli_lock_threshold, hold_ms: c.fll_lock_hold_ms }],
+                    when: vec![
+                        Elapsed(c.fll_min_ms),
+                        AtLeast {
+                            metric: Fli,
+                            threshold: c.fli_lock_threshold,
+                            hold_ms: c.fll_lock_hold_ms,
+                        },
+                    ],
                 },
-                Transition { to: TrackState::Lost, when: vec![Elapsed(c.fll_timeout_ms)] },
+                Transition {
+                    to: TrackState::Lost,
+                    when: vec![Elapsed(c.fll_timeout_ms)],
+                },
                 lost_on_cn0.clone(),
             ],
         },
@@ -138,9 +163,26 @@ pub fn default_table(c: &TrackingConfig) -> Vec<StateRow> {
             long_integration: false,
             bit_sync: true,
             transitions: vec![
-                Transition { to: TrackState::Pll, when: vec![AtLeast { metric: Pli, threshold: c.pli_lock_threshold, hold_ms: c.pll_lock_hold_ms }] },
-                Transition { to: TrackState::Fll, when: vec![Below { metric: Fli, threshold: c.fli_loss_threshold, hold_ms: c.loss_hold_ms }] },
-                Transition { to: TrackState::Lost, when: vec![Elapsed(c.fll_timeout_ms)] },
+                Transition {
+                    to: TrackState::Pll,
+                    when: vec![AtLeast {
+                        metric: Pli,
+                        threshold: c.pli_lock_threshold,
+                        hold_ms: c.pll_lock_hold_ms,
+                    }],
+                },
+                Transition {
+                    to: TrackState::Fll,
+                    when: vec![Below {
+                        metric: Fli,
+                        threshold: c.fli_loss_threshold,
+                        hold_ms: c.loss_hold_ms,
+                    }],
+                },
+                Transition {
+                    to: TrackState::Lost,
+                    when: vec![Elapsed(c.fll_timeout_ms)],
+                },
                 lost_on_cn0.clone(),
             ],
         },
@@ -153,7 +195,14 @@ pub fn default_table(c: &TrackingConfig) -> Vec<StateRow> {
             long_integration: true,
             bit_sync: true,
             transitions: vec![
-                Transition { to: TrackState::FllPll, when: vec![Below { metric: Pli, threshold: c.pli_loss_threshold, hold_ms: c.loss_hold_ms }] },
+                Transition {
+                    to: TrackState::FllPll,
+                    when: vec![Below {
+                        metric: Pli,
+                        threshold: c.pli_loss_threshold,
+                        hold_ms: c.loss_hold_ms,
+                    }],
+                },
                 lost_on_cn0,
             ],
         },
@@ -200,7 +249,12 @@ pub struct StateMachine {
 
 impl StateMachine {
     pub fn new(table: Vec<StateRow>, start: TrackState) -> Self {
-        let mut m = StateMachine { table, current: 0, elapsed_ms: 0, holds: vec![] };
+        let mut m = StateMachine {
+            table,
+            current: 0,
+            elapsed_ms: 0,
+            holds: vec![],
+        };
         m.enter(start);
         m
     }
@@ -218,9 +272,17 @@ impl StateMachine {
     }
 
     pub fn enter(&mut self, state: TrackState) {
-        self.current = self.table.iter().position(|r| r.state == state).expect("state missing from the table");
+        self.current = self
+            .table
+            .iter()
+            .position(|r| r.state == state)
+            .expect("state missing from the table");
         self.elapsed_ms = 0;
-        self.holds = self.table[self.current].transitions.iter().map(|t| vec![0; t.when.len()]).collect();
+        self.holds = self.table[self.current]
+            .transitions
+            .iter()
+            .map(|t| vec![0; t.when.len()])
+            .collect();
     }
 
     /// Account for an integration of `dt_ms` with indicators `ind`; switch state when a transition
@@ -236,12 +298,20 @@ impl StateMachine {
                 let hold = &mut self.holds[ti][ci];
                 let ok = match *cond {
                     Condition::Elapsed(ms) => elapsed >= ms,
-                    Condition::AtLeast { metric, threshold, hold_ms } => {
+                    Condition::AtLeast {
+                        metric,
+                        threshold,
+                        hold_ms,
+                    } => {
                         let v = ind.get(metric);
                         *hold = if v >= threshold { *hold + dt_ms } else { 0 };
                         *hold >= hold_ms
                     }
-                    Condition::Below { metric, threshold, hold_ms } => {
+                    Condition::Below {
+                        metric,
+                        threshold,
+                        hold_ms,
+                    } => {
                         let v = ind.get(metric);
                         *hold = if v < threshold { *hold + dt_ms } else { 0 };
                         *hold >= hold_ms
@@ -280,7 +350,11 @@ mod tests {
     fn transitions_follow_holds_and_durations() {
         let c = TrackingConfig::default();
         let mut m = StateMachine::new(default_table(&c), TrackState::PullIn);
-        let good = Indicators { pli: 0.95, fli: 0.95, cn0_dbhz: 45.0 };
+        let good = Indicators {
+            pli: 0.95,
+            fli: 0.95,
+            cn0_dbhz: 45.0,
+        };
         let mut steps = 0;
         while m.state() == TrackState::PullIn {
             m.step(&good, 1);
@@ -304,7 +378,11 @@ mod tests {
         m.step(&bad_pli, 20);
         m.step(&good, 20);
         assert_eq!(m.state(), TrackState::Pll);
-        let gone = Indicators { pli: 0.9, fli: 0.9, cn0_dbhz: 10.0 };
+        let gone = Indicators {
+            pli: 0.9,
+            fli: 0.9,
+            cn0_dbhz: 10.0,
+        };
         let mut t = 0;
         while m.state() == TrackState::Pll {
             m.step(&gone, 20);
