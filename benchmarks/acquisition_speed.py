@@ -1,4 +1,4 @@
-"""Figure of issue 2: the speed of a cold acquisition search against a plain numpy implementation.
+"""The speed of a cold acquisition search against a plain numpy implementation.
 
 Synthesizes 10 ms of a 5 MHz complex signal (IF 0.42 MHz) with 8 satellites at 40 to 47 dB-Hz, then times
 the cold search of PRNs 1 to 32 over ±10 kHz (500-Hz bins) and every code delay, 1 ms coherent × 10

@@ -1,4 +1,4 @@
-"""indoorgnss beside GNSS-SDR on one simulated open-sky recording (issue 5, last figure): the position
+"""indoorgnss beside GNSS-SDR on one simulated open-sky recording: the position
 error against the truth and the processing time of both receivers, from the same IF samples.
 
     .venv/bin/python benchmarks/gnss_sdr_comparison.py [--seconds S] [--out DIR] [--timeout S]

@@ -1,4 +1,4 @@
-"""Accuracy of the standard receiver on simulated open-sky data (issue 5, item 7): what the tracking loops,
+"""Accuracy of the standard receiver on simulated open-sky data: what the tracking loops,
 the pseudoranges and the positions deliver against the simulator's truth, next to theory.
 
     .venv/bin/python benchmarks/open_sky_accuracy.py [--quick] [--cn0 DBHZ ...] [--sweep-duration S] [--pvt-duration S]

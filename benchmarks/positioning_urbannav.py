@@ -1,4 +1,4 @@
-"""Figure 7 of issue 3: single-point positioning on UrbanNav TST (GPS only) against its ground truth.
+"""Single-point positioning on UrbanNav TST (GPS only) against its ground truth.
 
 For each weighting model (thesis Eq 5-2, 5-4, 5-6), with and without the 25 dB-Hz C/N0 pre-filter, prints
 availability and horizontal, vertical and 3D RMS error as a Markdown table; beside them the same file

@@ -1,5 +1,5 @@
 """Rover availability of the reference-rover receiver on the simulated house-basement walk, beside the
-standard receiver on the same rover stream (issue 6): per satellite, the share of blocks with a detected
+standard receiver on the same rover stream: per satellite, the share of blocks with a detected
 rover signal over the whole run and while the rover is in the basement, and the standard receiver's
 availability over the same epochs.
 

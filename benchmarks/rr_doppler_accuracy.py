@@ -1,4 +1,4 @@
-"""Differential Doppler accuracy of the reference-rover receiver versus C/N0 (issue 6, first figure; thesis
+"""Differential Doppler accuracy of the reference-rover receiver versus C/N0 (thesis
 Section 3.2.3, Equations 3-7 and 3-8).
 
     .venv/bin/python benchmarks/rr_doppler_accuracy.py [--quick] [--seconds S] [--losses DB ...] [--tc MS ...]

@@ -1,4 +1,4 @@
-"""Throughput of the reference-rover receiver on one core (issue 6: the real-time factor for both streams
+"""Throughput of the reference-rover receiver on one core (the real-time factor for both streams
 at 5 MHz, 9 satellites, the Table 5.2 grid and T_c = 100 ms; target: 10 times faster than real time),
 and how it scales with T_c and with the grid, against the tracking channel measured in the same run.
 
@@ -272,7 +272,7 @@ def main() -> None:
     print(f"| … the rest (Python per window and per block) | {rest_wall:.2f} | – | – | – | – | – |")
     rtf_wall, rtf_cpu = signal_s / wall[f"total {d}"], signal_s / cpu[f"total {d}"]
     print(
-        f"\nIssue 6's target, 10 times faster than real time on one core: {'met' if rtf_cpu >= 10 else 'not met'} "
+        f"\nThe target, 10 times faster than real time on one core: {'met' if rtf_cpu >= 10 else 'not met'} "
         f"(RTF {rtf_wall:.1f} wall, {rtf_cpu:.1f} CPU).\n"
     )
 

@@ -1,4 +1,4 @@
-"""Figure of issue 4: the speed of the simulator's IF engine (synth::paths) against the tone generator.
+"""The speed of the simulator's IF engine (synth::paths) against the tone generator.
 
 Synthesizes 2 antennas (reference and rover, independent noise) × 5 MHz × 10 satellites with 1 direct path
 each plus 5 reflections per antenna (1.5 paths per satellite on average, 15 per antenna), pedestrian-like

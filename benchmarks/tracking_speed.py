@@ -1,4 +1,4 @@
-"""Tracking throughput: the real-time factor of 10 channels at 5 MHz on one core (issue 5's target: at
+"""Tracking throughput: the real-time factor of 10 channels at 5 MHz on one core (target: at
 least 3), with the acquisition of the same signal as a reference cost measured in the same run.
 
     .venv/bin/python benchmarks/tracking_speed.py [--seconds S]
