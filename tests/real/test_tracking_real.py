@@ -18,7 +18,7 @@ import pytest
 from conftest import shared_file
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire, acquire_source
-from indoorgnss.receiver.tracking import STATE_LOST, track
+from indoorgnss.receiver.tracking import STATE_LOST, ReacquisitionPolicy, track
 
 pytestmark = pytest.mark.real
 
@@ -50,7 +50,7 @@ def test_channels_hold_every_strong_satellite(shared_data, relative, options, co
         if r.detected and r.cn0_dbhz > 35.0
     ]
     assert len(found) >= 5
-    tracks = track(source, None, None, found, duration_s=contiguous_s, reacquire=False)
+    tracks = track(source, None, None, found, duration_s=contiguous_s, reacquisition=ReacquisitionPolicy(enabled=False))
     duration_ms = 1e3 * (contiguous_s if contiguous_s is not None else source.sample_count / source.fs_hz)
     for result in found:
         frame = tracks[result.prn]

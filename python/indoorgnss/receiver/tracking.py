@@ -1,4 +1,4 @@
-"""Tracking of GPS L1 C/A signals: the Python front of the Rust tracking channel (issue 5).
+"""Tracking of GPS L1 C/A signals: the Python front of the Rust tracking channel.
 
 Each channel (`indoorgnss._core.TrackingChannel`) runs an FLL-assisted PLL and a carrier-aided DLL on
 early/prompt/late correlators, with a table-driven state machine (pull-in → FLL → FLL+PLL → PLL, and
@@ -144,19 +144,71 @@ def _reader(source_or_samples, start_sample: int, fs_hz: float):
     return (lambda first, count: np.ascontiguousarray(samples[first : first + count], dtype=np.complex64)), samples.size
 
 
-def _reacquisition_window(
-    prn: int,
-    anchor,
-    sample: int,
-    fs_hz: float,
-    doppler_halfwidth_hz: float,
-    code_halfwidth_chips: float,
-    doppler_growth_hz_per_s: float,
-    max_doppler_halfwidth_hz: float,
+@dataclass(frozen=True)
+class ReacquisitionPolicy:
+    """How `track` reacquires a channel in the lost state: an assisted search around the Doppler and code
+    delay extrapolated (carrier-aided code rate of that Doppler) from a record in the PLL state
+    `lock_lag_s` before the last one (the acquisition before the first lock), not from the NCOs at the
+    loss: the loops run on noise for a few hundred ms of fade before the loss is declared, which pulls
+    their Doppler and, through the DLL correction, their code rate away.
+
+    After an outage of T s the window is ±(doppler_halfwidth_hz + doppler_growth_hz_per_s·T), at most
+    ±max_doppler_halfwidth_hz, in Doppler and ±(code_halfwidth_chips + that half-width·T/1540) in code
+    delay (the code drift of that Doppler error), every delay once this reaches half a code period.
+    Searches start at most every `interval_s`, stretched in proportion to the Doppler window, so that a
+    channel's search cost per second stays that of the base window however many channels are lost."""
+
+    enabled: bool = True
+    """Reacquire lost channels at all (False: a lost channel stays lost)."""
+    interval_s: float = 0.5
+    """Shortest time between two searches of one channel at the base Doppler window, s."""
+    doppler_halfwidth_hz: float = 500.0
+    """Half-width of the Doppler window right after the loss, Hz."""
+    code_halfwidth_chips: float = 5.0
+    """Half-width of the code-delay window right after the loss, chips."""
+    doppler_growth_hz_per_s: float = 2.0
+    """Growth of the Doppler half-width per second of outage, Hz/s."""
+    max_doppler_halfwidth_hz: float = 2000.0
+    """Largest Doppler half-width the window grows to, Hz."""
+    lock_lag_s: float = 1.0
+    """Age of the locked (PLL) record the prediction starts from, relative to the newest one, s."""
+    search_coherent_ms: int = 1
+    """Coherent integration of the assisted search, ms."""
+    search_noncoherent: int = 10
+    """Coherent sums of the assisted search added in power."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.interval_s >= 0, f"interval_s must not be negative, not {self.interval_s} s"),
+            (self.doppler_halfwidth_hz > 0, f"doppler_halfwidth_hz must be positive, not {self.doppler_halfwidth_hz}"),
+            (self.code_halfwidth_chips >= 0, f"code_halfwidth_chips must not be negative: {self.code_halfwidth_chips}"),
+            (
+                self.doppler_growth_hz_per_s >= 0,
+                f"doppler_growth_hz_per_s must not be negative: {self.doppler_growth_hz_per_s}",
+            ),
+            (self.lock_lag_s >= 0, f"lock_lag_s must not be negative, not {self.lock_lag_s} s"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigurationError(f"reacquisition: {message}")
+
+    def search_settings(self):
+        """The AcquisitionSettings of the assisted search (its Doppler half-width the base window's)."""
+        from indoorgnss.receiver.acquisition import AcquisitionSettings
+
+        return AcquisitionSettings(
+            coherent_ms=self.search_coherent_ms,
+            noncoherent=self.search_noncoherent,
+            doppler_halfwidth_hz=self.doppler_halfwidth_hz,
+        )
+
+
+def reacquisition_window(
+    prn: int, anchor: tuple[int, float, float], sample: int, fs_hz: float, policy: ReacquisitionPolicy
 ):
     """The assisted-search window at stream sample `sample` of a channel last locked at `anchor` =
     (sample, code phase in chips, Doppler in Hz): the code extrapolated at the carrier-aided rate of
-    that Doppler, the window widened with the outage (see `track`)."""
+    that Doppler, the window widened with the outage as `ReacquisitionPolicy` says."""
     from indoorgnss.receiver.acquisition import AssistWindow
 
     at, phase, doppler = anchor
@@ -164,12 +216,109 @@ def _reacquisition_window(
     outage_s = max(0.0, (sample - at) / fs_hz)
     delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH))
     doppler_hw = min(
-        max(doppler_halfwidth_hz, max_doppler_halfwidth_hz), doppler_halfwidth_hz + doppler_growth_hz_per_s * outage_s
+        max(policy.doppler_halfwidth_hz, policy.max_doppler_halfwidth_hz),
+        policy.doppler_halfwidth_hz + policy.doppler_growth_hz_per_s * outage_s,
     )
-    code_hw = code_halfwidth_chips + doppler_hw * outage_s * CHIPS_PER_DOPPLER_CYCLE
+    code_hw = policy.code_halfwidth_chips + doppler_hw * outage_s * CHIPS_PER_DOPPLER_CYCLE
     if code_hw >= CA_CODE_LENGTH / 2:
         return AssistWindow(prn, doppler, doppler_hw, None, 0.0)
     return AssistWindow(prn, doppler, doppler_hw, delay, code_hw)
+
+
+@dataclass(frozen=True)
+class ChannelStart:
+    """Where a channel starts: a detected satellite's Doppler (Hz) and code delay (chips after the first
+    sample tracked at which a code epoch begins)."""
+
+    prn: int
+    doppler_hz: float
+    code_phase_chips: float
+
+
+def channel_starts(acquisition_results: Iterable) -> list[ChannelStart]:
+    """The ChannelStart of every detected satellite of `acquisition_results` (AcquisitionResult objects,
+    or dicts with prn, doppler_hz, code_phase_chips and optionally detected)."""
+    starts = []
+    for r in acquisition_results:
+        get = r.get if isinstance(r, dict) else functools.partial(getattr, r)
+        if not get("detected", True):
+            continue
+        starts.append(ChannelStart(int(get("prn")), get("doppler_hz"), get("code_phase_chips")))
+    return starts
+
+
+def _sample_span(total: int, start_sample: int, duration_s: float | None, fs_hz: float) -> int:
+    """The sample after the last one to track (of `total`), checking that the span is not empty."""
+    stop = total if duration_s is None else min(total, start_sample + int(round(duration_s * fs_hz)))
+    if start_sample < 0 or start_sample >= stop:
+        raise ConfigurationError(f"nothing to track: samples {start_sample} to {stop}")
+    return stop
+
+
+@dataclass
+class _ChannelRun:
+    """One channel of a `track` run: the Rust channel, its outputs block by block, its lock anchors
+    (sample, code phase in chips, Doppler in Hz of one PLL record a block, the oldest about
+    `ReacquisitionPolicy.lock_lag_s` before the newest) and the sample of its last search."""
+
+    channel: object
+    anchors: deque
+    outputs: list
+    last_attempt_sample: float = -np.inf
+
+
+def _start_run(start: ChannelStart, fs_hz: float, if_hz: float, config: TrackingConfig, start_sample: int, depth: int):
+    """A _ChannelRun started from `start`, anchored at the acquisition (`depth` anchors kept)."""
+    channel = new_channel(start.prn, fs_hz, if_hz, start.doppler_hz, start.code_phase_chips, config)
+    anchor = (start_sample, -float(start.code_phase_chips), float(start.doppler_hz))
+    return _ChannelRun(channel, deque([anchor], maxlen=depth), [])
+
+
+def _last_lock(out: dict) -> tuple[int, float, float] | None:
+    """(sample, code phase in chips, Doppler in Hz) of the last PLL-state record of a block's outputs."""
+    locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)
+    if not locked.size:
+        return None
+    i = locked[-1]
+    return (int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]), float(out["doppler_hz"][i]))
+
+
+def _maybe_reacquire(
+    prn: int, run: _ChannelRun, block: np.ndarray, first: int, fs_hz: float, if_hz: float, policy, search
+) -> None:
+    """Search for a lost channel's signal in `block` (stream sample `first` on) when the policy's interval
+    has passed, and restart the channel from a detection."""
+    from indoorgnss.receiver.acquisition import acquire
+
+    channel = run.channel
+    if not (
+        policy.enabled
+        and channel.state == STATE_LOST
+        and block.size >= search.duration_s * fs_hz
+        and (first - run.last_attempt_sample) / fs_hz >= policy.interval_s
+    ):
+        return
+    window = reacquisition_window(prn, run.anchors[0], first, fs_hz, policy)
+    interval = policy.interval_s * window.doppler_halfwidth_hz / policy.doppler_halfwidth_hz
+    if (first - run.last_attempt_sample) / fs_hz < interval:
+        return
+    run.last_attempt_sample = first
+    result = acquire(block, fs_hz, if_hz, settings=search, windows=[window], threads=1)[0]
+    if result.detected:
+        channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
+
+
+def _process_block(prn: int, run: _ChannelRun, block: np.ndarray, first: int) -> None:
+    """Feed one block to a channel, keep its outputs and its last locked record as an anchor."""
+    channel = run.channel
+    try:
+        out = channel.process(block, first)
+    except ValueError as error:
+        raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
+    run.outputs.append(out)
+    anchor = _last_lock(out)
+    if anchor is not None:
+        run.anchors.append(anchor)
 
 
 def track(
@@ -182,38 +331,21 @@ def track(
     *,
     start_sample: int = 0,
     block_s: float = 0.1,
-    reacquire: bool = True,
-    reacquire_interval_s: float = 0.5,
-    reacquire_doppler_halfwidth_hz: float = 500.0,
-    reacquire_code_halfwidth_chips: float = 5.0,
-    reacquire_doppler_growth_hz_per_s: float = 2.0,
-    reacquire_max_doppler_halfwidth_hz: float = 2000.0,
-    reacquire_lock_lag_s: float = 1.0,
+    reacquisition: ReacquisitionPolicy = ReacquisitionPolicy(),
     progress=None,
 ) -> dict:
     """Track every detected satellite of `acquisition_results` (AcquisitionResult objects, or dicts
     with prn, doppler_hz, code_phase_chips and optionally detected), whose code delays refer to sample
-    `start_sample`, over `duration_s` seconds (to the end if None) of an IfSource or a complex array.
+    `start_sample`, over `duration_s` seconds (to the end if None) of an IfSource or a complex array, in
+    blocks of `block_s` seconds.
 
     Returns {prn: DataFrame} with one row per integration: the output fields of the Rust channel
     (epoch_sample, code_phase_chips, code_rate_cps, carrier_cycles, doppler_hz, prompt_i, prompt_q,
     early_power, late_power, pli, fli, pli_compensated, fli_compensated, cn0_dbhz, state, bit_sync,
     integration_ms, ms_index and the discriminator outputs), plus prn, time_s (receiver time of the
-    code epoch, s) and state_name. A channel in the lost state is reacquired when `reacquire` is set:
-    an assisted search around the Doppler and code delay extrapolated (carrier-aided code rate of that
-    Doppler) from a record in the PLL state `reacquire_lock_lag_s` before the last one (the
-    acquisition before the first lock), not from the NCOs at the loss: the loops run on noise for a
-    few hundred ms of fade before the loss is declared, which pulls their Doppler and, through the
-    DLL correction, their code rate away. After an outage of T s the window is ±(reacquire_doppler_halfwidth_hz
-    + reacquire_doppler_growth_hz_per_s·T), at most ±reacquire_max_doppler_halfwidth_hz, in Doppler
-    and ±(reacquire_code_halfwidth_chips + that half-width·T/1540) in code delay (the code drift of
-    that Doppler error), every delay once this reaches half a code period. Searches start at most every
-    `reacquire_interval_s`, stretched in proportion to the Doppler window, so that a channel's search
-    cost per second stays that of the base window however many channels are lost. `progress(done_s,
-    total_s)` is called after every block.
+    code epoch, s) and state_name. A channel in the lost state is reacquired as `reacquisition` says
+    (`ReacquisitionPolicy`). `progress(done_s, total_s)` is called after every block.
     """
-    from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
-
     if hasattr(source_or_samples, "read_samples"):
         fs_hz = source_or_samples.fs_hz if fs_hz is None else fs_hz
         if_hz = source_or_samples.if_hz if if_hz is None else if_hz
@@ -222,64 +354,19 @@ def track(
     if not block_s > 0:
         raise ConfigurationError(f"block_s must be positive, not {block_s}")
     read, total = _reader(source_or_samples, start_sample, fs_hz)
-    stop = total if duration_s is None else min(total, start_sample + int(round(duration_s * fs_hz)))
-    if start_sample < 0 or start_sample >= stop:
-        raise ConfigurationError(f"nothing to track: samples {start_sample} to {stop}")
-
-    channels = {}
-    # prn: (sample, code phase in chips, Doppler in Hz) of locked (PLL) epochs, one per block, the oldest
-    # `reacquire_lock_lag_s` before the newest: the anchor of the prediction.
-    anchors = {}
-    lag_blocks = max(1, int(np.ceil(reacquire_lock_lag_s / block_s)))
-    for r in acquisition_results:
-        get = r.get if isinstance(r, dict) else functools.partial(getattr, r)
-        if not get("detected", True):
-            continue
-        prn = int(get("prn"))
-        channels[prn] = new_channel(prn, fs_hz, if_hz, get("doppler_hz"), get("code_phase_chips"), config)
-        anchors[prn] = deque(
-            [(start_sample, -float(get("code_phase_chips")), float(get("doppler_hz")))], maxlen=lag_blocks + 1
-        )
-    outputs = {prn: [] for prn in channels}
-    last_attempt = {prn: -np.inf for prn in channels}
-    search = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=reacquire_doppler_halfwidth_hz)
+    stop = _sample_span(total, start_sample, duration_s, fs_hz)
+    anchor_depth = max(1, int(np.ceil(reacquisition.lock_lag_s / block_s))) + 1
+    runs = {
+        start.prn: _start_run(start, fs_hz, if_hz, config, start_sample, anchor_depth)
+        for start in channel_starts(acquisition_results)
+    }
+    search = reacquisition.search_settings()
     step = max(1, int(round(block_s * fs_hz)))
     for first in range(start_sample, stop, step):
         block = read(first, min(step, stop - first))
-        for prn, channel in channels.items():
-            if (
-                reacquire
-                and channel.state == STATE_LOST
-                and block.size >= search.duration_s * fs_hz
-                and (first - last_attempt[prn]) / fs_hz >= reacquire_interval_s
-            ):
-                window = _reacquisition_window(
-                    prn,
-                    anchors[prn][0],
-                    first,
-                    fs_hz,
-                    reacquire_doppler_halfwidth_hz,
-                    reacquire_code_halfwidth_chips,
-                    reacquire_doppler_growth_hz_per_s,
-                    reacquire_max_doppler_halfwidth_hz,
-                )
-                interval = reacquire_interval_s * window.doppler_halfwidth_hz / reacquire_doppler_halfwidth_hz
-                if (first - last_attempt[prn]) / fs_hz >= interval:
-                    last_attempt[prn] = first
-                    result = acquire(block, fs_hz, if_hz, settings=search, windows=[window], threads=1)[0]
-                    if result.detected:
-                        channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
-            try:
-                out = channel.process(block, first)
-            except ValueError as error:
-                raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
-            outputs[prn].append(out)
-            locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)
-            if locked.size:
-                i = locked[-1]
-                anchors[prn].append(
-                    (int(out["epoch_sample"][i]), float(out["code_phase_chips"][i]), float(out["doppler_hz"][i]))
-                )
+        for prn, run in runs.items():
+            _maybe_reacquire(prn, run, block, first, fs_hz, if_hz, reacquisition, search)
+            _process_block(prn, run, block, first)
         if progress is not None:
             progress((first + block.size - start_sample) / fs_hz, (stop - start_sample) / fs_hz)
-    return {prn: records_to_frame(prn, cols, fs_hz) for prn, cols in outputs.items()}
+    return {prn: records_to_frame(prn, run.outputs, fs_hz) for prn, run in runs.items()}
