@@ -1,7 +1,6 @@
-"""Frames against closed forms and finite differences (thesis Equation 2-6)."""
+"""Frames against closed forms and round trips."""
 
 import numpy as np
-import pytest
 
 from indoorgnss.gnss import frames
 from indoorgnss.gnss.constants import WGS84_A_M, WGS84_E2
@@ -41,17 +40,3 @@ def test_azimuth_elevation():
     az, el = frames.azimuth_elevation(rx, targets)
     np.testing.assert_allclose(np.degrees(el), [90, 45, 0], atol=1e-9)
     np.testing.assert_allclose(np.degrees(az[1:]), [90, 180], atol=1e-9)
-
-
-def test_position_rate_matrix_against_finite_difference():
-    """D^-1 v (thesis Eq 2-6) equals the change of (lat, lon, h) per second under an ENU velocity."""
-    lat, lon, h = np.radians(51.08), np.radians(-114.13), 1100.0
-    v_enu = np.array([3.0, -4.0, 0.5])
-    rates = frames.position_rate_matrix(lat, h) @ v_enu
-    dt = 1e-3
-    p1 = frames.geodetic_to_ecef(lat, lon, h) + dt * frames.ecef_to_enu_matrix(lat, lon).T @ v_enu
-    lat1, lon1, h1 = frames.ecef_to_geodetic(p1)
-    np.testing.assert_allclose([(lat1 - lat) / dt, (lon1 - lon) / dt], rates[:2], rtol=1e-6)
-    assert (h1 - h) / dt == pytest.approx(rates[2], abs=1e-5)  # ECEF rounding (1e-9 m) over dt
-    spherical = frames.position_rate_matrix(lat, h, spherical_radius_m=6.371e6)
-    assert spherical[0, 1] == pytest.approx(1 / (6.371e6 + h))

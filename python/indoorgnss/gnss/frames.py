@@ -1,5 +1,5 @@
-"""Frames: WGS-84 geodetic and ECEF coordinates, the ECEF-to-ENU rotation, azimuth and elevation, and
-the curvature terms of the l-frame position equation (thesis Equation 2-6).
+"""Frames: WGS-84 geodetic and ECEF coordinates, the ECEF-to-ENU rotation, azimuth and elevation. The
+radii of curvature and the l-frame position equation (thesis Equation 2-6) are in ``gnss.earth``.
 
 Angles are radians, lengths metres. The local-level frame is East-North-Up (DESIGN.md). Functions accept
 scalars or numpy arrays where it is natural (``geodetic_to_ecef``, ``ecef_to_geodetic``).
@@ -9,17 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from indoorgnss.gnss.constants import WGS84_A_M, WGS84_E2
-
-
-def prime_vertical_radius(lat_rad):
-    """Radius of curvature in the prime vertical, R_N = a / sqrt(1 - e^2 sin^2 lat), m."""
-    return WGS84_A_M / np.sqrt(1.0 - WGS84_E2 * np.sin(lat_rad) ** 2)
-
-
-def meridian_radius(lat_rad):
-    """Radius of curvature in the meridian, R_M = a (1 - e^2) / (1 - e^2 sin^2 lat)^(3/2), m."""
-    return WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * np.sin(lat_rad) ** 2) ** 1.5
+from indoorgnss.gnss.constants import WGS84_E2
+from indoorgnss.gnss.earth import prime_vertical_radius
 
 
 def geodetic_to_ecef(lat_rad, lon_rad, height_m) -> np.ndarray:
@@ -76,22 +67,3 @@ def azimuth_elevation(receiver_ecef_m, satellite_ecef_m) -> tuple[np.ndarray, np
     azimuth = np.mod(np.arctan2(enu[:, 0], enu[:, 1]), 2 * np.pi)
     elevation = np.arctan2(enu[:, 2], np.hypot(enu[:, 0], enu[:, 1]))
     return azimuth, elevation
-
-
-def position_rate_matrix(lat_rad: float, height_m: float, spherical_radius_m: float | None = None) -> np.ndarray:
-    """D^-1 of thesis Equation 2-6: maps l-frame velocity (v_e, v_n, v_u) to the rates of
-    (latitude, longitude, height) in rad/s, rad/s, m/s.
-
-    The thesis writes it with a spherical Earth radius R_E; by default this uses the WGS-84 radii of
-    curvature (R_M for latitude, R_N for longitude), which is what the ellipsoidal geodetic coordinates
-    need. Pass ``spherical_radius_m`` to get the thesis' spherical form exactly.
-    """
-    r_m = meridian_radius(lat_rad) if spherical_radius_m is None else spherical_radius_m
-    r_n = prime_vertical_radius(lat_rad) if spherical_radius_m is None else spherical_radius_m
-    return np.array(
-        [
-            [0.0, 1.0 / (r_m + height_m), 0.0],
-            [1.0 / ((r_n + height_m) * np.cos(lat_rad)), 0.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ]
-    )
