@@ -6,8 +6,9 @@ import json
 
 import click
 
-from indoorgnss.cli.options import if_input_options, parse_prn_list
+from indoorgnss.cli.options import if_input_options, parse_prn_list, record_default
 from indoorgnss.cli.tables import acquisition_table, print_table
+from indoorgnss.receiver.acquisition import AcquisitionSettings
 
 
 @click.command()
@@ -24,14 +25,14 @@ from indoorgnss.cli.tables import acquisition_table, print_table
 @click.option(
     "--coherent-ms",
     type=click.IntRange(1, 10),
-    default=1,
+    default=record_default(AcquisitionSettings, "coherent_ms"),
     show_default=True,
     help="Coherent integration time, ms (1 to 10).",
 )
 @click.option(
     "--noncoherent",
     type=click.IntRange(1, 1000),
-    default=10,
+    default=record_default(AcquisitionSettings, "noncoherent"),
     show_default=True,
     help="Number of coherent sums added in power.",
 )
@@ -39,7 +40,7 @@ from indoorgnss.cli.tables import acquisition_table, print_table
     "--doppler-range",
     "doppler_halfwidth_hz",
     type=float,
-    default=10_000.0,
+    default=record_default(AcquisitionSettings, "doppler_halfwidth_hz"),
     show_default=True,
     help="Search Doppler from minus to plus this value, Hz.",
 )
@@ -54,7 +55,7 @@ from indoorgnss.cli.tables import acquisition_table, print_table
     "--pfa",
     "false_alarm_probability",
     type=float,
-    default=1e-3,
+    default=record_default(AcquisitionSettings, "false_alarm_probability"),
     show_default=True,
     help="False-alarm probability of the search of one PRN (sets the threshold).",
 )
@@ -92,7 +93,7 @@ def acquire(
     code epoch begins), C/N0 (dB-Hz), the peak-to-noise-floor metric and its threshold.
     """
     from indoorgnss.io.ifdata import open_if
-    from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
+    from indoorgnss.receiver.acquisition import acquire_source
 
     prns = parse_prn_list(prn_list)
     settings = AcquisitionSettings(

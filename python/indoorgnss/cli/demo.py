@@ -6,7 +6,9 @@ import json
 
 import click
 
+from indoorgnss.cli.options import record_default
 from indoorgnss.cli.tables import acquisition_table, print_table
+from indoorgnss.receiver.acquisition import AcquisitionSettings
 
 DEMO_SATELLITES = (
     # prn, Doppler Hz, code delay chips, C/N0 dB-Hz
@@ -22,12 +24,16 @@ DEMO_SATELLITES = (
 @click.command()
 @click.option("--seed", type=int, default=1, show_default=True, help="Seed of the noise and data bits.")
 @click.option(
-    "--coherent-ms", type=click.IntRange(1, 10), default=1, show_default=True, help="Coherent integration time, ms."
+    "--coherent-ms",
+    type=click.IntRange(1, 10),
+    default=record_default(AcquisitionSettings, "coherent_ms"),
+    show_default=True,
+    help="Coherent integration time, ms.",
 )
 @click.option(
     "--noncoherent",
     type=click.IntRange(1, 100),
-    default=10,
+    default=record_default(AcquisitionSettings, "noncoherent"),
     show_default=True,
     help="Number of coherent sums added in power.",
 )
@@ -35,7 +41,7 @@ DEMO_SATELLITES = (
 def demo(seed, coherent_ms, noncoherent, as_json):
     """Synthesize 5 MHz complex samples (IF 0.42 MHz) of six satellites at 36 to 47 dB-Hz, search all 32 PRNs
     and print what was found beside the truth."""
-    from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
+    from indoorgnss.receiver.acquisition import acquire
     from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
     satellites = [TestSatellite(p, d, c, n, carrier_phase_rad=0.5 * p) for p, d, c, n in DEMO_SATELLITES]
@@ -49,7 +55,7 @@ def demo(seed, coherent_ms, noncoherent, as_json):
         return
     title = (
         f"demo: synthetic 5 MHz I/Q, IF 0.42 MHz, {len(satellites)} satellites; "
-        f"acquisition {coherent_ms} ms x {noncoherent}, ±10 kHz"
+        f"acquisition {coherent_ms} ms x {noncoherent}, ±{settings.doppler_halfwidth_hz / 1e3:g} kHz"
     )
     print_table(acquisition_table(results, title, truth=truth))
     found = sum(r.detected and r.prn in truth for r in results)

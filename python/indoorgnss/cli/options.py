@@ -1,10 +1,28 @@
-"""Option parsing shared by the commands: PRN lists and the IF-input options."""
+"""Option parsing shared by the commands: PRN lists, the IF-input options, and option defaults read from
+the configuration records (never retyped)."""
 
 from __future__ import annotations
+
+import enum
 
 import click
 
 from indoorgnss.errors import ConfigurationError
+
+
+def record_default(record_type: type, field: str):
+    """The default of a configuration record's field (dotted, e.g. "weighting.sigma_doppler_hz", for a
+    nested record's field), an Enum as its value: the `default=` of an option that sets that field, so
+    that `--help` shows the record's default (with show_default=True) instead of a retyped copy."""
+    value = record_type()
+    for name in field.split("."):
+        value = getattr(value, name)
+    return value.value if isinstance(value, enum.Enum) else value
+
+
+def enum_choices(enum_type: type[enum.Enum]) -> click.Choice:
+    """A click.Choice of an Enum's values (e.g. the weighting models)."""
+    return click.Choice([member.value for member in enum_type])
 
 
 def parse_prn_list(text: str | None) -> list[int]:

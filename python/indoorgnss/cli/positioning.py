@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 import pandas as pd
 
+from indoorgnss.cli.options import enum_choices, record_default
 from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.gnss.ephemeris import NavigationData
 from indoorgnss.io.rinex_nav import read_rinex_nav
@@ -16,7 +17,7 @@ from indoorgnss.io.trajectory import read_truth, write_trajectory_csv
 from indoorgnss.io.ubx import is_ubx_file, read_ubx
 from indoorgnss.positioning.epochs import iter_solutions
 from indoorgnss.positioning.evaluate import evaluate, evaluate_velocity
-from indoorgnss.positioning.weighting import WeightingConfig
+from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
 from indoorgnss.positioning.wls import SolverConfig
 
 
@@ -66,8 +67,8 @@ def _common(function):
         ),
         click.option(
             "--weighting",
-            type=click.Choice(["identical", "elevation", "cn0"]),
-            default="identical",
+            type=enum_choices(WeightingModel),
+            default=record_default(WeightingConfig, "model"),
             show_default=True,
             help="Weighting model (thesis Eq 5-2, 5-4, 5-6); dimensionless cofactor.",
         ),
@@ -75,37 +76,44 @@ def _common(function):
             "--sigma-pseudorange",
             "sigma_pr",
             type=float,
-            default=5.0,
+            default=record_default(WeightingConfig, "sigma_pseudorange_m"),
             show_default=True,
             help="Pseudorange standard deviation at the zenith, m (thesis Table 5.3).",
         ),
         click.option(
             "--sigma-doppler",
             type=float,
-            default=0.2,
+            default=record_default(WeightingConfig, "sigma_doppler_hz"),
             show_default=True,
             help="Doppler standard deviation at the zenith, Hz (thesis Table 5.3).",
         ),
         click.option(
             "--cn0-zenith",
             type=float,
-            default=50.0,
+            default=record_default(WeightingConfig, "cn0_zenith_dbhz"),
             show_default=True,
             help="C/N0 at the zenith for the cn0 model, dB-Hz.",
         ),
         click.option(
             "--cn0-mask",
             type=float,
-            default=25.0,
+            default=record_default(SolverConfig, "cn0_mask_dbhz"),
             show_default=True,
             help="C/N0 pre-filter: drop observations below this, dB-Hz (0 disables).",
         ),
-        click.option("--elevation-mask", type=float, default=10.0, show_default=True, help="Elevation mask, degrees."),
+        click.option(
+            "--elevation-mask",
+            type=float,
+            default=record_default(SolverConfig, "elevation_mask_deg"),
+            show_default=True,
+            help="Elevation mask, degrees.",
+        ),
         click.option(
             "--exclude-outliers/--keep-outliers",
-            default=False,
+            default=record_default(SolverConfig, "exclude_outliers"),
             show_default=True,
-            help="Exclude observations failing the residual test (|w| > 3.29, dimensionless) or only flag them.",
+            help=f"Exclude observations failing the residual test (|w| > {record_default(SolverConfig, 'outlier_threshold')}, "
+            "dimensionless) or only flag them.",
         ),
         click.option(
             "--truth",
