@@ -93,6 +93,43 @@ class SimulationResult:
     clipped_fraction: dict[str, float] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class AntennaBlock:
+    """One antenna over a block of track epochs (integer indices `epochs`, at `t_s` s of receiver-clock
+    time from the start): its ENU and ECEF position, m; the receiver clock bias, s, and drift, s/s; the
+    receiver-clock and true GPS seconds of week; the phase wind-up since the start, cycles; the name of
+    the environment it is in and the weight (epochs, environments) of each of its environments."""
+
+    epochs: np.ndarray
+    t_s: np.ndarray
+    position_enu_m: np.ndarray
+    receiver_ecef_m: np.ndarray
+    clock_bias_s: np.ndarray
+    clock_drift_s_per_s: np.ndarray
+    receive_clock_tow_s: np.ndarray
+    true_tow_s: np.ndarray
+    wind_up_cycles: np.ndarray
+    environment_names: np.ndarray
+    environment_weights: np.ndarray
+
+
+@dataclass(frozen=True)
+class SatelliteRanges:
+    """One satellite seen by an antenna over a block: geometric range ρ, m; satellite clock δt_s, s;
+    ionosphere I and troposphere T, m; azimuth and elevation, deg; pseudorange P = ρ + c(b − δt_s) + I + T
+    and carrier range L = ρ + c(b − δt_s) − I + T, m; open-sky C/N0 of the elevation, dB-Hz."""
+
+    range_m: np.ndarray
+    satellite_clock_s: np.ndarray
+    iono_m: np.ndarray
+    tropo_m: np.ndarray
+    azimuth_deg: np.ndarray
+    elevation_deg: np.ndarray
+    pseudorange_m: np.ndarray
+    carrier_range_m: np.ndarray
+    open_sky_cn0_dbhz: np.ndarray
+
+
 def as_broadcast(ephemeris: GpsEphemeris, gps_week: int, tow_s: float) -> GpsEphemeris:
     """The ephemeris as a receiver decodes it from the simulated message: subframes 1 to 3 encoded at the
     broadcast LSBs and decoded again, so that the simulator flies exactly the orbit it transmits."""
@@ -244,6 +281,22 @@ class Simulator:
         """The path tracks of one antenna at the track epochs of integer index `epochs` (epoch k is at
         receiver-clock time k/track_rate from the start), and the truth of every epoch and satellite
         (direct path) as a long table."""
+        block = self.antenna_block(antenna, epochs)
+        tracks: list[PathTrack] = []
+        rows = []
+        for sat in self.satellites:
+            ranges = self.satellite_ranges(sat, block)
+            direct, secondary = self.channel_gains(antenna, sat.prn, block)
+            satellite_tracks, truth_carrier_cycles = self.satellite_tracks(
+                antenna, sat, block, ranges, direct, secondary
+            )
+            tracks.extend(satellite_tracks)
+            rows.append(self.truth_rows(antenna, sat, block, ranges, direct, secondary, truth_carrier_cycles))
+        return tracks, pd.concat(rows, ignore_index=True)
+
+    def antenna_block(self, antenna: str, epochs: np.ndarray) -> AntennaBlock:
+        """Where the antenna is, what its clock reads and which environments it is in at the track epochs
+        of integer index `epochs`."""
         scenario = self.scenario
         t_s = epochs * self.track_dt_s
         trajectory = self.trajectories[antenna].interpolate(np.clip(t_s, 0.0, self.trajectories[antenna].t_s[-1]))
@@ -260,117 +313,173 @@ class Simulator:
         config = self._antenna(antenna)
         names = config.environment_at(trajectory.position_enu_m)
         weights = self._environment_weights(antenna, t_s)
-        front_end = scenario.front_end
-        tracks: list[PathTrack] = []
-        rows = []
-        for sat in self.satellites:
-            rho, transmit_tow = _geometric_range(self.orbits[sat.prn], receiver, true_tow)
-            satellite_clock_s = self.orbits[sat.prn].clock(transmit_tow)
-            iono, tropo, azimuth_deg, elevation_deg = self.atmosphere_m(sat.prn, true_tow)
-            clock_m = SPEED_OF_LIGHT_MPS * (clock_bias_s - satellite_clock_s)
-            pseudorange = rho + clock_m + iono + tropo
-            carrier_range = rho + clock_m - iono + tropo
-            open_sky = open_sky_cn0_dbhz(elevation_deg, scenario.cn0_model)
-            amplitude_open = front_end.carrier_amplitude_lsb(open_sky)
-            direct = np.zeros(len(t_s), dtype=complex)
-            secondary = []  # (environment, complex gain, excess delay m) of each secondary path
-            for j, environment in enumerate(config.environments):
-                channel = self.channels[(antenna, sat.prn, environment)]
-                w = weights[:, j]
-                if not np.any(w > 0):
-                    continue
-                direct += w * channel.amplitude_scale * channel.direct_gain(trajectory.position_enu_m)
-                if channel.has_nlos:
-                    secondary.append(
-                        (
-                            environment,
-                            w * channel.amplitude_scale * channel.nlos_gain(trajectory.position_enu_m),
-                            channel.nlos_excess_delay_m,
-                        )
+        return AntennaBlock(
+            epochs=epochs,
+            t_s=t_s,
+            position_enu_m=trajectory.position_enu_m,
+            receiver_ecef_m=receiver,
+            clock_bias_s=clock_bias_s,
+            clock_drift_s_per_s=clock.drift_s_per_s,
+            receive_clock_tow_s=receive_clock_tow,
+            true_tow_s=true_tow,
+            wind_up_cycles=wind_up,
+            environment_names=names,
+            environment_weights=weights,
+        )
+
+    def satellite_ranges(self, sat: Satellite, block: AntennaBlock) -> SatelliteRanges:
+        """Range, clocks, atmosphere, pseudorange and carrier range of one satellite over an antenna's
+        block (see the module docstring), and its direction and open-sky C/N0."""
+        rho, transmit_tow = _geometric_range(self.orbits[sat.prn], block.receiver_ecef_m, block.true_tow_s)
+        satellite_clock_s = self.orbits[sat.prn].clock(transmit_tow)
+        iono, tropo, azimuth_deg, elevation_deg = self.atmosphere_m(sat.prn, block.true_tow_s)
+        clock_m = SPEED_OF_LIGHT_MPS * (block.clock_bias_s - satellite_clock_s)
+        return SatelliteRanges(
+            range_m=rho,
+            satellite_clock_s=satellite_clock_s,
+            iono_m=iono,
+            tropo_m=tropo,
+            azimuth_deg=azimuth_deg,
+            elevation_deg=elevation_deg,
+            pseudorange_m=rho + clock_m + iono + tropo,
+            carrier_range_m=rho + clock_m - iono + tropo,
+            open_sky_cn0_dbhz=open_sky_cn0_dbhz(elevation_deg, self.scenario.cn0_model),
+        )
+
+    def channel_gains(self, antenna: str, prn: int, block: AntennaBlock) -> tuple[np.ndarray, list]:
+        """The complex gain of the direct path of one satellite at the antenna over the block (the
+        antenna's environments blended by their weights, less its extra loss), and of each secondary
+        path: (environment, complex gain, excess delay m)."""
+        config = self._antenna(antenna)
+        direct = np.zeros(len(block.t_s), dtype=complex)
+        secondary = []  # (environment, complex gain, excess delay m) of each secondary path
+        for j, environment in enumerate(config.environments):
+            channel = self.channels[(antenna, prn, environment)]
+            w = block.environment_weights[:, j]
+            if not np.any(w > 0):
+                continue
+            direct += w * channel.amplitude_scale * channel.direct_gain(block.position_enu_m)
+            if channel.has_nlos:
+                secondary.append(
+                    (
+                        environment,
+                        w * channel.amplitude_scale * channel.nlos_gain(block.position_enu_m),
+                        channel.nlos_excess_delay_m,
                     )
-            if config.extra_loss_db:
-                attenuation = 10.0 ** (-config.extra_loss_db / 20.0)
-                direct = direct * attenuation
-                secondary = [(environment, gain * attenuation, delay_m) for environment, gain, delay_m in secondary]
-            gain_phase = self._continuous_phase((antenna, sat.prn, "direct"), epochs, direct)
-            # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
-            code_chips = (
-                (self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS
-            ) * CHIP_RATE_CPS
-            carrier_cycles = -carrier_range / GPS_L1_WAVELENGTH_M + wind_up + gain_phase
-            common = dict(
-                prn=sat.prn,
-                t0_s=float(t_s[0]),
-                dt_s=self.track_dt_s,
-                bits=sat.bits,
-                bits_first_index=sat.bits_first_index - self.bit_origin_index,
+                )
+        if config.extra_loss_db:
+            attenuation = 10.0 ** (-config.extra_loss_db / 20.0)
+            direct = direct * attenuation
+            secondary = [(environment, gain * attenuation, delay_m) for environment, gain, delay_m in secondary]
+        return direct, secondary
+
+    def satellite_tracks(
+        self,
+        antenna: str,
+        sat: Satellite,
+        block: AntennaBlock,
+        ranges: SatelliteRanges,
+        direct: np.ndarray,
+        secondary: list,
+    ) -> tuple[list[PathTrack], np.ndarray]:
+        """The path tracks of one satellite at the antenna (the direct path, then each secondary path),
+        and the carrier cycles of the truth (without the phase of the channel gain)."""
+        t_s = block.t_s
+        amplitude_open = self.scenario.front_end.carrier_amplitude_lsb(ranges.open_sky_cn0_dbhz)
+        gain_phase = self._continuous_phase((antenna, sat.prn, "direct"), block.epochs, direct)
+        # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
+        code_chips = (
+            (self.tow0_s - self.chip_origin_tow_s) + t_s - ranges.pseudorange_m / SPEED_OF_LIGHT_MPS
+        ) * CHIP_RATE_CPS
+        carrier_cycles = -ranges.carrier_range_m / GPS_L1_WAVELENGTH_M + block.wind_up_cycles + gain_phase
+        common = dict(
+            prn=sat.prn,
+            t0_s=float(t_s[0]),
+            dt_s=self.track_dt_s,
+            bits=sat.bits,
+            bits_first_index=sat.bits_first_index - self.bit_origin_index,
+        )
+        tracks = [
+            PathTrack(
+                code_chips=code_chips,
+                carrier_cycles=carrier_cycles,
+                amplitude=amplitude_open * np.abs(direct),
+                **common,
             )
+        ]
+        # Each environment's secondary path keeps its own fixed excess delay; only its gain blends.
+        for environment, gain, delay_m in secondary:
+            phase = self._continuous_phase((antenna, sat.prn, "nlos", environment), block.epochs, gain)
             tracks.append(
                 PathTrack(
-                    code_chips=code_chips,
-                    carrier_cycles=carrier_cycles,
-                    amplitude=amplitude_open * np.abs(direct),
+                    code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
+                    # Its carrier phase offset is inside the secondary field's random phases.
+                    carrier_cycles=carrier_cycles - gain_phase + phase,
+                    amplitude=amplitude_open * np.abs(gain),
                     **common,
                 )
             )
-            # Each environment's secondary path keeps its own fixed excess delay; only its gain blends.
-            for environment, gain, delay_m in secondary:
-                phase = self._continuous_phase((antenna, sat.prn, "nlos", environment), epochs, gain)
-                tracks.append(
-                    PathTrack(
-                        code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
-                        # Its carrier phase offset is inside the secondary field's random phases.
-                        carrier_cycles=carrier_cycles - gain_phase + phase,
-                        amplitude=amplitude_open * np.abs(gain),
-                        **common,
-                    )
-                )
-            nlos_power = np.zeros(len(t_s))
-            nlos_delay = np.zeros(len(t_s))
-            for _, gain, delay_m in secondary:
-                nlos_power += np.abs(gain) ** 2
-                nlos_delay += np.abs(gain) ** 2 * delay_m
-            has_nlos = bool(secondary)
-            nlos_delay = np.divide(nlos_delay, nlos_power, out=np.zeros(len(t_s)), where=nlos_power > 0)
-            doppler = -np.gradient(carrier_range, t_s) / GPS_L1_WAVELENGTH_M + np.gradient(wind_up, t_s)
-            with np.errstate(divide="ignore"):
-                cn0 = open_sky + 20.0 * np.log10(np.maximum(np.abs(direct), 1e-12))
-                nlos_cn0 = open_sky + 10.0 * np.log10(np.maximum(nlos_power, 1e-24))
-            blocked = np.zeros(len(t_s), dtype=bool)
-            for j, environment in enumerate(config.environments):
-                blocked |= (weights[:, j] > 0.5) & self.channels[(antenna, sat.prn, environment)].blocked
-            week, tow = split_week(self.gps_week, receive_clock_tow)
-            rows.append(
-                pd.DataFrame(
-                    {
-                        "t_s": t_s,
-                        "gps_week": week,
-                        "tow_s": tow,
-                        "prn": sat.prn,
-                        "antenna": antenna,
-                        "pseudorange_m": pseudorange,
-                        "doppler_hz": doppler,
-                        "carrier_cycles": carrier_cycles - gain_phase,
-                        "cn0_dbhz": cn0,
-                        "lock": True,
-                        "open_sky_cn0_dbhz": open_sky,
-                        "line_of_sight": ~blocked,
-                        "excess_delay_m": np.where(has_nlos, nlos_delay, 0.0),
-                        "nlos_cn0_dbhz": np.where(has_nlos, nlos_cn0, np.nan),
-                        "wind_up_cycles": wind_up,
-                        "range_m": rho,
-                        "receiver_clock_bias_m": SPEED_OF_LIGHT_MPS * clock_bias_s,
-                        "receiver_clock_drift_mps": SPEED_OF_LIGHT_MPS * clock.drift_s_per_s,
-                        "satellite_clock_m": SPEED_OF_LIGHT_MPS * satellite_clock_s,
-                        "iono_m": iono,
-                        "tropo_m": tropo,
-                        "elevation_deg": elevation_deg,
-                        "azimuth_deg": azimuth_deg,
-                        "environment": names,
-                    }
-                )
-            )
-        return tracks, pd.concat(rows, ignore_index=True)
+        return tracks, carrier_cycles - gain_phase
+
+    def truth_rows(
+        self,
+        antenna: str,
+        sat: Satellite,
+        block: AntennaBlock,
+        ranges: SatelliteRanges,
+        direct: np.ndarray,
+        secondary: list,
+        carrier_cycles: np.ndarray,
+    ) -> pd.DataFrame:
+        """The truth of one satellite at the antenna over the block, one row per epoch: observations of
+        the direct path, the secondary paths' power-weighted excess delay and C/N0, the error terms."""
+        t_s = block.t_s
+        open_sky = ranges.open_sky_cn0_dbhz
+        nlos_power = np.zeros(len(t_s))
+        nlos_delay = np.zeros(len(t_s))
+        for _, gain, delay_m in secondary:
+            nlos_power += np.abs(gain) ** 2
+            nlos_delay += np.abs(gain) ** 2 * delay_m
+        has_nlos = bool(secondary)
+        nlos_delay = np.divide(nlos_delay, nlos_power, out=np.zeros(len(t_s)), where=nlos_power > 0)
+        doppler = -np.gradient(ranges.carrier_range_m, t_s) / GPS_L1_WAVELENGTH_M + np.gradient(
+            block.wind_up_cycles, t_s
+        )
+        with np.errstate(divide="ignore"):
+            cn0 = open_sky + 20.0 * np.log10(np.maximum(np.abs(direct), 1e-12))
+            nlos_cn0 = open_sky + 10.0 * np.log10(np.maximum(nlos_power, 1e-24))
+        blocked = np.zeros(len(t_s), dtype=bool)
+        for j, environment in enumerate(self._antenna(antenna).environments):
+            blocked |= (block.environment_weights[:, j] > 0.5) & self.channels[(antenna, sat.prn, environment)].blocked
+        week, tow = split_week(self.gps_week, block.receive_clock_tow_s)
+        return pd.DataFrame(
+            {
+                "t_s": t_s,
+                "gps_week": week,
+                "tow_s": tow,
+                "prn": sat.prn,
+                "antenna": antenna,
+                "pseudorange_m": ranges.pseudorange_m,
+                "doppler_hz": doppler,
+                "carrier_cycles": carrier_cycles,
+                "cn0_dbhz": cn0,
+                "lock": True,
+                "open_sky_cn0_dbhz": open_sky,
+                "line_of_sight": ~blocked,
+                "excess_delay_m": np.where(has_nlos, nlos_delay, 0.0),
+                "nlos_cn0_dbhz": np.where(has_nlos, nlos_cn0, np.nan),
+                "wind_up_cycles": block.wind_up_cycles,
+                "range_m": ranges.range_m,
+                "receiver_clock_bias_m": SPEED_OF_LIGHT_MPS * block.clock_bias_s,
+                "receiver_clock_drift_mps": SPEED_OF_LIGHT_MPS * block.clock_drift_s_per_s,
+                "satellite_clock_m": SPEED_OF_LIGHT_MPS * ranges.satellite_clock_s,
+                "iono_m": ranges.iono_m,
+                "tropo_m": ranges.tropo_m,
+                "elevation_deg": ranges.elevation_deg,
+                "azimuth_deg": ranges.azimuth_deg,
+                "environment": block.environment_names,
+            }
+        )
 
     def _environment_weights(self, antenna: str, t_s: np.ndarray) -> np.ndarray:
         """Weights (n, environments) of the antenna's environments at track epochs `t_s`: zone membership
