@@ -18,10 +18,14 @@ import functools
 from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow
 
 STATE_NAMES = {0: "pull-in", 1: "fll", 2: "fll+pll", 3: "pll", 4: "lost"}
 """The `state` column's codes."""
@@ -171,7 +175,8 @@ class ReacquisitionPolicy:
     max_doppler_halfwidth_hz: float = 2000.0
     """Largest Doppler half-width the window grows to, Hz."""
     lock_lag_s: float = 1.0
-    """Age of the locked (PLL) record the prediction starts from, relative to the newest one, s."""
+    """Age of the locked (PLL) record the prediction starts from, relative to the newest one, s (rounded
+    up to whole blocks of `track`, at least one)."""
     search_coherent_ms: int = 1
     """Coherent integration of the assisted search, ms."""
     search_noncoherent: int = 10
@@ -192,7 +197,7 @@ class ReacquisitionPolicy:
             if not ok:
                 raise ConfigurationError(f"reacquisition: {message}")
 
-    def search_settings(self):
+    def search_settings(self) -> AcquisitionSettings:
         """The AcquisitionSettings of the assisted search (its Doppler half-width the base window's)."""
         from indoorgnss.receiver.acquisition import AcquisitionSettings
 
@@ -205,7 +210,7 @@ class ReacquisitionPolicy:
 
 def reacquisition_window(
     prn: int, anchor: tuple[int, float, float], sample: int, fs_hz: float, policy: ReacquisitionPolicy
-):
+) -> AssistWindow:
     """The assisted-search window at stream sample `sample` of a channel last locked at `anchor` =
     (sample, code phase in chips, Doppler in Hz): the code extrapolated at the carrier-aided rate of
     that Doppler, the window widened with the outage as `ReacquisitionPolicy` says."""
@@ -267,7 +272,9 @@ class _ChannelRun:
     last_attempt_sample: float = -np.inf
 
 
-def _start_run(start: ChannelStart, fs_hz: float, if_hz: float, config: TrackingConfig, start_sample: int, depth: int):
+def _start_run(
+    start: ChannelStart, fs_hz: float, if_hz: float, config: TrackingConfig, start_sample: int, depth: int
+) -> _ChannelRun:
     """A _ChannelRun started from `start`, anchored at the acquisition (`depth` anchors kept)."""
     channel = new_channel(start.prn, fs_hz, if_hz, start.doppler_hz, start.code_phase_chips, config)
     anchor = (start_sample, -float(start.code_phase_chips), float(start.doppler_hz))
@@ -284,7 +291,14 @@ def _last_lock(out: dict) -> tuple[int, float, float] | None:
 
 
 def _maybe_reacquire(
-    prn: int, run: _ChannelRun, block: np.ndarray, first: int, fs_hz: float, if_hz: float, policy, search
+    prn: int,
+    run: _ChannelRun,
+    block: np.ndarray,
+    first: int,
+    fs_hz: float,
+    if_hz: float,
+    policy: ReacquisitionPolicy,
+    search: AcquisitionSettings,
 ) -> None:
     """Search for a lost channel's signal in `block` (stream sample `first` on) when the policy's interval
     has passed, and restart the channel from a detection."""
