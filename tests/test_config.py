@@ -96,8 +96,8 @@ def test_unknown_key_names_file_key_and_the_fields(tmp_path):
         load_record(TrackingConfig, path, section="tracking")
     message = str(error.value)
     assert str(path) in message
-    assert "tracking.pll_bandwith_hz: unknown key of TrackingConfig" in message
-    assert "pll_bandwidth_hz" in message
+    assert "tracking.pll_bandwith_hz: unknown key of TrackingConfig; did you mean 'pll_bandwidth_hz'?" in message
+    assert "(expected one of: fll_order, " in message
 
 
 def test_unknown_nested_key():

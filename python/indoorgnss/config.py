@@ -17,6 +17,7 @@ dotted key and what was expected; so does a value the record itself rejects.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import enum
 import types
 import typing
@@ -143,8 +144,11 @@ def _build(record_type: type, data: Mapping, source: str, prefix: str):
     fields = [f.name for f in dataclasses.fields(record_type) if f.init]
     unknown = [key for key in data if key not in fields]
     if unknown:
+        close = difflib.get_close_matches(unknown[0], fields, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ConfigurationError(
-            f"{source}: {prefix}{unknown[0]}: unknown key of {record_type.__name__} (expected one of: {', '.join(fields)})"
+            f"{source}: {prefix}{unknown[0]}: unknown key of {record_type.__name__}{hint} "
+            f"(expected one of: {', '.join(fields)})"
         )
     values = {key: _convert(hints[key], value, source, f"{prefix}{key}") for key, value in data.items()}
     try:
