@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss import _core
-from indoorgnss.gnss.constants import GPS_L1_HZ, SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import CA_CHIP_M, GPS_L1_HZ
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.positioning.evaluate import enu_errors, evaluate
@@ -56,7 +56,6 @@ LOCK_CN0_DBHZ = 45.0
 """C/N0 at which the loops lock before the step (as the tracking test)."""
 SETTLE_S = 1.2
 """Time after the step before the window opens: the loop transient and the 1-s NWPR C/N0 window."""
-CHIP_M = SPEED_OF_LIGHT_MPS / 1.023e6
 CODE_PERIOD_HZ = 1000.0
 """C/A code repetition rate: the cross-correlation of two satellites has lines at their Doppler difference
 plus multiples of it."""
@@ -294,7 +293,7 @@ def pseudorange_and_position(duration_s: float, seed: int, folder: Path, config:
     merged = merged.assign(error=difference - difference.groupby(merged.t).transform("mean"))
     # DLL thermal noise at the applied C/N0, early-to-late spacing D (chips), m².
     spacing = 2 * config.correlator_offset_chips
-    variance = CHIP_M**2 * config.dll_bandwidth_hz * spacing / (2 * 10 ** (merged.cn0_dbhz_true / 10))
+    variance = CA_CHIP_M**2 * config.dll_bandwidth_hz * spacing / (2 * 10 ** (merged.cn0_dbhz_true / 10))
     # Removing the per-epoch mean of N independent errors leaves σ_i²(1 − 2/N) + Σ_j σ_j² / N² for satellite i.
     satellites = merged.groupby("t").prn.transform("size")
     after = variance * (1 - 2 / satellites) + variance.groupby(merged.t).transform("sum") / satellites**2

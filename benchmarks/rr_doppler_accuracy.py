@@ -86,10 +86,10 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
+from indoorgnss.gnss.constants import CA_CHIP_M
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.receiver.block_processing import (
-    CHIP_M,
     BlockConfig,
     correlate_stream,
     correlate_streams,
@@ -162,7 +162,7 @@ def truth_at(truth: pd.DataFrame, blocks: pd.DataFrame) -> pd.DataFrame:
                     "truth_reference_cn0_dbhz": series[("reference", "cn0_dbhz")],
                     "truth_frr_hz": series[("rover", "doppler_hz")] - series[("reference", "doppler_hz")],
                     "truth_code_chips": (series[("rover", "pseudorange_m")] - series[("reference", "pseudorange_m")])
-                    / CHIP_M,
+                    / CA_CHIP_M,
                     "beat_hz": beat,
                 },
                 index=rows.index,

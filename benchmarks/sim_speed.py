@@ -20,7 +20,8 @@ import time
 
 import numpy as np
 
-from indoorgnss.sim.paths import CHIPS_PER_BIT, PathTrack, amplitude_for_cn0, quantize, synthesize
+from indoorgnss.gnss.constants import CA_CHIPS_PER_BIT
+from indoorgnss.sim.paths import PathTrack, amplitude_for_cn0, quantize, synthesize
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
 FS_HZ = 5e6
@@ -49,7 +50,7 @@ def motion_tracks(rng: np.random.Generator, duration_s: float, stream: int) -> l
             code = 1.023e6 * t + carrier / 1540.0 - rng.uniform(0, 1023) - 3.0 * reflection
             cn0 = rng.uniform(35.0, 48.0) - 8.0 * reflection
             amplitude = amplitude_for_cn0(cn0, FS_HZ) * (1.0 + 0.3 * np.sin(2 * np.pi * 3.0 * t) * reflection)
-            first_bit = int(np.floor(code[0] / CHIPS_PER_BIT)) - 1
+            first_bit = int(np.floor(code[0] / CA_CHIPS_PER_BIT)) - 1
             bits = np.where(rng.random(int(duration_s * 50) + 4) < 0.5, 1, -1).astype(np.int8)
             paths.append(
                 PathTrack(int(prn), code, carrier, amplitude.astype(np.float32), bits=bits, bits_first_index=first_bit)

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import shared_file
 from indoorgnss.gnss import lnav
-from indoorgnss.gnss.constants import GPS_PI
+from indoorgnss.gnss.constants import GPS_PI, LNAV_PREAMBLE
 from indoorgnss.gnss.ephemeris import KlobucharCoefficients
 from indoorgnss.gnss.lnav_encode import (
     SUBFRAME4_PAGE_SV_ID,
@@ -106,7 +106,7 @@ def test_subframes_1_to_3_decode_back(navigation):
             assert lnav.check_subframe_parity(words) == [True] * 10
             assert words[9] & 3 == 0  # the next subframe starts with D29* = D30* = 0
             data = lnav.subframe_data_words(words)
-            assert data[0] >> 16 == lnav.PREAMBLE and data[0] & 0xFFFF == 0  # TLM message, flags 0
+            assert data[0] >> 16 == LNAV_PREAMBLE and data[0] & 0xFFFF == 0  # TLM message, flags 0
             assert lnav.subframe_id(data) == sid
             assert lnav.how_tow_s(data) == start + 6 * sid
             assert (data[1] >> 5) & 0b11 == 0b01  # alert 0, anti-spoof 1

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from indoorgnss import _core
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, GPS_L1_HZ
 from indoorgnss.receiver import acquisition_reference as reference
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
@@ -129,7 +130,7 @@ def pair(request):
 
 def _peak_cell(result, fs_hz, window):
     surface = result.surface
-    mask = reference._delays_in_window(window, surface.shape[1], fs_hz / reference.CHIP_RATE_CPS)
+    mask = reference._delays_in_window(window, surface.shape[1], fs_hz / CA_CHIP_RATE_CPS)
     return np.unravel_index(np.argmax(np.where(mask, surface, -np.inf)), surface.shape)
 
 
@@ -185,7 +186,7 @@ def test_cases_cover_what_they_claim():
     # 5 ms x 4 at 9.3 kHz: the last window is realigned by one sample.
     _, config, settings, _, _, _ = _run("5ms_x4")
     t_mid = reference.block_starts(config.fs_hz, 20)[::5] / config.fs_hz + 2.5e-3
-    drift = reference._round(9300.0 / reference.L1_FREQUENCY_HZ * config.fs_hz * t_mid)
+    drift = reference._round(9300.0 / GPS_L1_HZ * config.fs_hz * t_mid)
     assert drift.max() == 1 and settings.step_hz == 100.0
 
 

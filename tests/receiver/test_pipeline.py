@@ -11,13 +11,12 @@ import pytest
 from click.testing import CliRunner
 
 from indoorgnss.cli import main
+from indoorgnss.gnss.constants import CA_CHIP_M
 from indoorgnss.gnss.frames import geodetic_to_ecef
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.positioning.wls import SolverConfig
 from indoorgnss.receiver.pipeline import run_receiver
-
-CHIP_M = 299_792_458.0 / 1.023e6
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +51,7 @@ def test_pseudoranges_match_the_truth_within_the_code_loop_noise(simulated, run)
     errors = merged.assign(error=difference - difference.groupby(merged.t).transform("mean"))
     for prn, rows in errors.groupby("prn"):
         cn0 = 10 ** (rows["cn0_dbhz_true"].mean() / 10)
-        sigma = CHIP_M * math.sqrt(2.0 * 0.5 / (2 * cn0))
+        sigma = CA_CHIP_M * math.sqrt(2.0 * 0.5 / (2 * cn0))
         assert abs(rows.error.mean()) < 1.0, prn
         assert math.sqrt(np.mean(rows.error**2)) < 3 * sigma + 0.5, (prn, rows.error.std(), sigma)
 

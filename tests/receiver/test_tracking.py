@@ -13,9 +13,10 @@ import pytest
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIPS_PER_BIT
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 from indoorgnss.receiver.tracking import STATE_LOST, STATE_PLL, TrackingConfig, new_channel, records_to_frame, track
-from indoorgnss.sim.paths import CHIPS_PER_BIT, PathTrack, amplitude_for_cn0, synthesize
+from indoorgnss.sim.paths import PathTrack, amplitude_for_cn0, synthesize
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
 FS = 2.5e6
@@ -41,7 +42,7 @@ def _path(doppler_hz, code_delay_chips, cn0_dbhz, duration_s, *, rate_hz_per_s=0
     amplitude = np.where(np.isfinite(cn0), amplitude_for_cn0(np.nan_to_num(cn0, nan=0.0), FS), 0.0)
     rng = np.random.default_rng(seed)
     bits = rng.choice(np.array([-1, 1], dtype=np.int8), size=int(duration_s / 0.02) + 10)
-    first = int(np.floor(code[0] / CHIPS_PER_BIT))
+    first = int(np.floor(code[0] / CA_CHIPS_PER_BIT))
     track_ = PathTrack(PRN, code, carrier, amplitude.astype(np.float32), bits=bits, bits_first_index=first)
     samples = synthesize([track_], FS, IF, 1.0, seed, count=int(duration_s * FS))
     truth = {
@@ -93,7 +94,7 @@ def test_pull_in_lock_accuracy_and_bit_sync(cn0, doppler_error, code_error):
     assert np.sqrt(np.mean(carrier_err**2)) < 0.06, carrier_err  # cycles (Costas: modulo half a cycle)
     # Bit synchronization: every 20-ms integration ends on a true bit edge (chip count a multiple of 20460).
     chips = truth["code_chips"](late["epoch_sample"].to_numpy(float)) - late["code_phase_chips"].to_numpy()
-    offset = np.mod(chips + CHIPS_PER_BIT / 2, CHIPS_PER_BIT) - CHIPS_PER_BIT / 2
+    offset = np.mod(chips + CA_CHIPS_PER_BIT / 2, CA_CHIPS_PER_BIT) - CA_CHIPS_PER_BIT / 2
     assert np.abs(offset).max() < 0.1
     assert late["bit_sync"].all()
     assert abs(late["doppler_hz"].mean() - doppler) < 1.0

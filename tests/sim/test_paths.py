@@ -10,9 +10,9 @@ import pytest
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIPS_PER_BIT
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 from indoorgnss.sim.paths import (
-    CHIPS_PER_BIT,
     PathTrack,
     amplitude_for_cn0,
     code_delay_chips,
@@ -58,7 +58,7 @@ def test_pieces_equal_the_whole_and_streams_differ():
         carrier_cycles=carrier,
         amplitude=np.full(60, 0.08, np.float32),
         bits=np.where(rng.random(6) < 0.5, 1, -1),
-        bits_first_index=int(5000.0 // CHIPS_PER_BIT),
+        bits_first_index=int(5000.0 // CA_CHIPS_PER_BIT),
         t0_s=0.0005,
     )
     whole = synthesize([path], FS_HZ, IF_HZ, 1.0, 5, 2, 0, 250_000)

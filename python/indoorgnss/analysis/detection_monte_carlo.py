@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from indoorgnss.gnss.constants import CA_CODE_LENGTH_CHIPS
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
 from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
 
@@ -57,7 +58,7 @@ def run_point(
         truth = TestSatellite(
             prn=1,
             doppler_hz=float(rng.uniform(-halfwidth, halfwidth) * 0.95),
-            code_phase_chips=float(rng.uniform(0, 1023)),
+            code_phase_chips=float(rng.uniform(0, CA_CODE_LENGTH_CHIPS)),
             cn0_dbhz=cn0_dbhz,
             carrier_phase_rad=float(rng.uniform(0, 2 * np.pi)),
             with_data=with_data,
@@ -67,7 +68,10 @@ def run_point(
         windows = [AssistWindow(prn, 0.0, halfwidth) for prn in (1, *ABSENT_PRNS)]
         results = acquire(samples, fs_hz, if_hz, settings=settings, windows=windows)
         present = results[0]
-        chip_error = abs((present.code_phase_chips - truth.code_phase_chips + 511.5) % 1023.0 - 511.5)
+        half_code = CA_CODE_LENGTH_CHIPS / 2
+        chip_error = abs(
+            (present.code_phase_chips - truth.code_phase_chips + half_code) % CA_CODE_LENGTH_CHIPS - half_code
+        )
         if present.detected and abs(present.doppler_hz - truth.doppler_hz) <= settings.step_hz and chip_error <= 1.0:
             detections += 1
         false_alarms += sum(r.detected for r in results[1:])

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-CHIP_RATE_CPS = 1.023e6
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS
 
 
 def per_cell_false_alarm(false_alarm_probability: float, cells: int) -> float:
@@ -35,7 +35,7 @@ def cell_detection_probability(cn0_dbhz, coherent_s: float, noncoherent: int, th
 def offset_losses(fs_hz: float, doppler_step_hz: float, coherent_s: float, points: int = 15) -> np.ndarray:
     """Power losses of the nearest cell for code offsets uniform in ±half a sample and Doppler offsets
     uniform in ±half a bin (triangle correlation × sinc² of the frequency error)."""
-    samples_per_chip = fs_hz / CHIP_RATE_CPS
+    samples_per_chip = fs_hz / CA_CHIP_RATE_CPS
     code = (np.arange(points) + 0.5) / points - 0.5  # samples
     doppler = ((np.arange(points) + 0.5) / points - 0.5) * doppler_step_hz
     code_loss = (1.0 - np.abs(code) / samples_per_chip) ** 2

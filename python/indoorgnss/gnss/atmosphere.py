@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import SECONDS_PER_DAY, SPEED_OF_LIGHT_MPS
 from indoorgnss.gnss.ephemeris import KlobucharCoefficients
 
 
@@ -27,9 +27,9 @@ def klobuchar_delay_s(
     lat_i = min(max(lat_i, -0.416), 0.416)
     lon_i = lon_rad / math.pi + psi * math.sin(azimuth_rad) / math.cos(lat_i * math.pi)
     lat_m = lat_i + 0.064 * math.cos((lon_i - 1.617) * math.pi)
-    local_time = math.fmod(4.32e4 * lon_i + gps_tow_s, 86400.0)
+    local_time = math.fmod(4.32e4 * lon_i + gps_tow_s, SECONDS_PER_DAY)
     if local_time < 0:
-        local_time += 86400.0
+        local_time += SECONDS_PER_DAY
     slant = 1.0 + 16.0 * (0.53 - elevation_sc) ** 3
     amplitude = max(sum(a * lat_m**n for n, a in enumerate(coefficients.alpha)), 0.0)
     period = max(sum(b * lat_m**n for n, b in enumerate(coefficients.beta)), 72000.0)

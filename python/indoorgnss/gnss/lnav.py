@@ -17,12 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from indoorgnss.gnss.constants import GPS_PI
+from indoorgnss.gnss.constants import GPS_PI, HALF_WEEK_S, LNAV_PREAMBLE, LNAV_SUBFRAME_S
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients
 from indoorgnss.gnss.lnav_parity import DATA_MASK, LnavParityError, decode_words, parity_bits
 from indoorgnss.gnss.time import resolve_week_rollover
-
-PREAMBLE = 0x8B
 
 
 def _bits(words: list[int], word: int, first: int, length: int) -> int:
@@ -57,7 +55,7 @@ def subframe_id(words: list[int]) -> int:
 
 def how_tow_s(words: list[int]) -> float:
     """GPS time of week (s) of the start of the next subframe: the HOW's 17-bit TOW count times 6."""
-    return _bits(words, 2, 1, 17) * 6.0
+    return float(_bits(words, 2, 1, 17) * LNAV_SUBFRAME_S)
 
 
 def ura_metres(index: int) -> float:
@@ -172,9 +170,9 @@ def subframe_data_words(
 
 def _full_week(reference_week: int, reference_tow_s: float, tow_s: float) -> int:
     """Week of a time of week that lies within half a week of a reference time."""
-    if tow_s - reference_tow_s > 302400:
+    if tow_s - reference_tow_s > HALF_WEEK_S:
         return reference_week - 1
-    if reference_tow_s - tow_s > 302400:
+    if reference_tow_s - tow_s > HALF_WEEK_S:
         return reference_week + 1
     return reference_week
 
@@ -208,7 +206,7 @@ class LnavAssembler:
 
     def add(self, prn: int, words: list[int], receiver_week: int) -> GpsEphemeris | None:
         """Feed one subframe of a satellite; return a new ephemeris when one completes, else None."""
-        if _bits(words, 1, 1, 8) != PREAMBLE:
+        if _bits(words, 1, 1, 8) != LNAV_PREAMBLE:
             return None
         sid = subframe_id(words)
         if sid == 4:
@@ -218,7 +216,7 @@ class LnavAssembler:
         if sid not in decoders:
             return None
         slot = self.pending.setdefault(prn, {})
-        slot[sid] = (decoders[sid](words), how_tow_s(words) - 6.0)
+        slot[sid] = (decoders[sid](words), how_tow_s(words) - LNAV_SUBFRAME_S)
         if len(slot) < 3:
             return None
         (sf1, tow1), (sf2, _), (sf3, _) = slot[1], slot[2], slot[3]

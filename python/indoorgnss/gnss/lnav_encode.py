@@ -38,12 +38,19 @@ import math
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import GPS_PI, SECONDS_PER_WEEK
+from indoorgnss.gnss.constants import (
+    GPS_PI,
+    LNAV_BIT_RATE_BPS,
+    LNAV_PREAMBLE,
+    LNAV_SUBFRAME_S,
+    LNAV_WEEK_MODULUS,
+    SECONDS_PER_DAY,
+    SECONDS_PER_WEEK,
+)
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients
 from indoorgnss.gnss.lnav_parity import DATA_MASK, encode_words
 from indoorgnss.gnss.time import LEAP_SECONDS_TABLE, datetime_from_gps, gps_from_datetime, leap_seconds_at_gps
 
-PREAMBLE = 0x8B
 ANTI_SPOOF_FLAG = 1
 """HOW bit 19 as sent by this encoder (1 = anti-spoofing on)."""
 L2_CODES = 0b01
@@ -52,10 +59,6 @@ AODO_NO_NMCT = 0b11111
 """Subframe 2 AODO: 27900 s, which tells the user the NMCT is not valid (20.3.3.5.1.9)."""
 DATA_ID = 0b01
 """Data ID of subframes 4 and 5 (01: the LNAV data structure, 20.3.3.5.1.1)."""
-BIT_PERIOD_S = 0.02
-"""One LNAV data bit lasts 20 ms (50 bit/s)."""
-BITS_PER_SUBFRAME = 300
-SUBFRAME_S = 6
 
 ALTERNATING = 0xAAAAAA
 """24 data bits 1010...10."""
@@ -146,12 +149,12 @@ def _semicircles(rad: float) -> float:
 
 def tlm_data() -> int:
     """24 data bits of the TLM word: preamble, TLM message 0, integrity flag 0, reserved 0."""
-    return PREAMBLE << 16
+    return LNAV_PREAMBLE << 16
 
 
 def how_data(tow_count_of_next_subframe: int, subframe_id: int) -> int:
     """24 data bits of the HOW with t bits (23-24) zero; ``solve_t_bits`` sets them."""
-    if not 0 <= tow_count_of_next_subframe < SECONDS_PER_WEEK // SUBFRAME_S:
+    if not 0 <= tow_count_of_next_subframe < SECONDS_PER_WEEK // LNAV_SUBFRAME_S:
         raise ConfigurationError(f"LNAV encoding: TOW count {tow_count_of_next_subframe} is not 0..100799")
     if not 1 <= subframe_id <= 5:
         raise ConfigurationError(f"LNAV encoding: subframe ID {subframe_id} is not 1..5")
@@ -168,7 +171,7 @@ def transmission_week(eph: GpsEphemeris, tow_s: float) -> int:
 
 
 def _subframe1(w: _Words, eph: GpsEphemeris, week: int) -> None:
-    w.put(3, 1, 10, week % 1024)
+    w.put(3, 1, 10, week % LNAV_WEEK_MODULUS)
     w.put(3, 11, 2, L2_CODES)
     w.put(3, 13, 4, ura_index(eph.ura_m))
     if not 0 <= eph.health < 64:
@@ -225,7 +228,7 @@ def _latest_leap_second(gps_week: int, tow_s: float) -> tuple[int, int, int]:
         return 0, 0, 1
     last_day = starts[0] - _dt.timedelta(days=1)  # the UTC day that ended with the leap second
     week, tow = gps_from_datetime(last_day + _dt.timedelta(hours=12))
-    return leap, week, int(tow // 86400) + 1
+    return leap, week, int(tow // SECONDS_PER_DAY) + 1
 
 
 def _subframe4_page18(w: _Words, iono: KlobucharCoefficients | None, gps_week: int, tow_s: float) -> None:
@@ -259,7 +262,7 @@ def _dummy_page(w: _Words, sv_id: int) -> None:
 
 def page_number(tow_s: float) -> int:
     """Page (1..25) of subframes 4 and 5 sent in the frame that holds time of week ``tow_s``."""
-    return int((tow_s % SECONDS_PER_WEEK) // (5 * SUBFRAME_S)) % 25 + 1
+    return int((tow_s % SECONDS_PER_WEEK) // (5 * LNAV_SUBFRAME_S)) % 25 + 1
 
 
 def build_data_words(
@@ -276,11 +279,11 @@ def build_data_words(
     multiple of 6 s); ``page`` (subframes 4 and 5) defaults to the page of the 25-page cycle at that
     time; ``week`` is the full GPS week of transmission (default: the week, within half a week of toe,
     of the subframe's start)."""
-    tow_count = round(tow_of_next_subframe_s / SUBFRAME_S)
-    if abs(tow_count * SUBFRAME_S - tow_of_next_subframe_s) > 1e-6:
+    tow_count = round(tow_of_next_subframe_s / LNAV_SUBFRAME_S)
+    if abs(tow_count * LNAV_SUBFRAME_S - tow_of_next_subframe_s) > 1e-6:
         raise ConfigurationError(f"LNAV encoding: HOW time {tow_of_next_subframe_s} s is not a multiple of 6 s")
-    tow_count %= SECONDS_PER_WEEK // SUBFRAME_S
-    start_tow_s = (tow_count * SUBFRAME_S - SUBFRAME_S) % SECONDS_PER_WEEK
+    tow_count %= SECONDS_PER_WEEK // LNAV_SUBFRAME_S
+    start_tow_s = (tow_count * LNAV_SUBFRAME_S - LNAV_SUBFRAME_S) % SECONDS_PER_WEEK
     if week is None:
         week = transmission_week(eph, start_tow_s)
     w = _Words()
@@ -345,16 +348,16 @@ def navigation_bits(
     if not duration_s >= 0:
         raise ConfigurationError(f"navigation bits: the duration must be >= 0 s, got {duration_s}")
     start_s = start_gps_week * SECONDS_PER_WEEK + start_tow_s
-    first = math.floor(start_s / SUBFRAME_S)
-    last = math.floor((start_s + duration_s) / SUBFRAME_S)
+    first = math.floor(start_s / LNAV_SUBFRAME_S)
+    last = math.floor((start_s + duration_s) / LNAV_SUBFRAME_S)
     words: list[int] = []
     d29_star = d30_star = 0
     for index in range(first, last + 1):
-        week, tow_s = divmod(index * SUBFRAME_S, SECONDS_PER_WEEK)
-        subframe_id = (tow_s // SUBFRAME_S) % 5 + 1
-        next_tow_s = (tow_s + SUBFRAME_S) % SECONDS_PER_WEEK
+        week, tow_s = divmod(index * LNAV_SUBFRAME_S, SECONDS_PER_WEEK)
+        subframe_id = (tow_s // LNAV_SUBFRAME_S) % 5 + 1
+        next_tow_s = (tow_s + LNAV_SUBFRAME_S) % SECONDS_PER_WEEK
         sub = encode_subframe(subframe_id, next_tow_s, eph, iono, week=week, d29_star=d29_star, d30_star=d30_star)
         d29_star, d30_star = (sub[-1] >> 1) & 1, sub[-1] & 1
         words.extend(sub)
     logic = words_to_bits(words)
-    return (1 - 2 * logic.astype(np.int8)).astype(np.int8), first * SUBFRAME_S * 50
+    return (1 - 2 * logic.astype(np.int8)).astype(np.int8), first * LNAV_SUBFRAME_S * LNAV_BIT_RATE_BPS

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import datetime as _dt
 
-from indoorgnss.gnss.constants import HALF_WEEK_S, SECONDS_PER_WEEK
+import numpy as np
+
+from indoorgnss.gnss.constants import HALF_WEEK_S, LNAV_WEEK_MODULUS, SECONDS_PER_DAY, SECONDS_PER_WEEK
 
 GPS_EPOCH = _dt.datetime(1980, 1, 6)
 """Start of GPS time (week 0, second 0)."""
@@ -42,7 +44,7 @@ LEAP_SECONDS_TABLE: tuple[tuple[_dt.datetime, int], ...] = (
 def gps_from_datetime(gps_datetime: _dt.datetime) -> tuple[int, float]:
     """GPS week and seconds of week of a calendar instant given in the GPS time scale."""
     delta = gps_datetime - GPS_EPOCH
-    total_s = delta.days * 86400 + delta.seconds + delta.microseconds * 1e-6
+    total_s = delta.days * SECONDS_PER_DAY + delta.seconds + delta.microseconds * 1e-6
     week = int(total_s // SECONDS_PER_WEEK)
     return week, total_s - week * SECONDS_PER_WEEK
 
@@ -57,10 +59,16 @@ def gps_seconds(gps_week, tow_s):
     return gps_week * SECONDS_PER_WEEK + tow_s
 
 
-def split_gps_seconds(seconds: float) -> tuple[int, float]:
-    """GPS week and seconds of week of continuous seconds since the GPS epoch."""
-    week = int(seconds // SECONDS_PER_WEEK)
-    return week, seconds - week * SECONDS_PER_WEEK
+def split_gps_seconds(seconds, from_week: int = 0):
+    """GPS week and seconds of week, in [0, 604800), of ``seconds`` counted from the start of GPS week
+    ``from_week`` (by default continuous seconds since the GPS epoch). A scalar gives an int week and a
+    float; an array gives arrays (int64 weeks)."""
+    if np.ndim(seconds) == 0:
+        week = int(seconds // SECONDS_PER_WEEK)
+        return from_week + week, seconds - week * SECONDS_PER_WEEK
+    seconds = np.asarray(seconds, dtype=float)
+    weeks = np.floor_divide(seconds, SECONDS_PER_WEEK).astype(np.int64)
+    return from_week + weeks, seconds - weeks * SECONDS_PER_WEEK
 
 
 def wrap_week_crossover(dt_s):
@@ -72,10 +80,10 @@ def wrap_week_crossover(dt_s):
 def resolve_week_rollover(week_mod_1024: int, reference_week: int) -> int:
     """Full GPS week of a 10-bit broadcast week number (IS-GPS-200 20.3.3.3.1.1): the week congruent to
     it modulo 1024 that is nearest ``reference_week`` (for example the receiver's full week)."""
-    if not 0 <= week_mod_1024 < 1024:
-        raise ValueError(f"a broadcast week number is 0..1023, got {week_mod_1024}")
-    base = reference_week - (reference_week % 1024)
-    candidates = (base - 1024 + week_mod_1024, base + week_mod_1024, base + 1024 + week_mod_1024)
+    if not 0 <= week_mod_1024 < LNAV_WEEK_MODULUS:
+        raise ValueError(f"a broadcast week number is 0..{LNAV_WEEK_MODULUS - 1}, got {week_mod_1024}")
+    base = reference_week - (reference_week % LNAV_WEEK_MODULUS)
+    candidates = [base + shift + week_mod_1024 for shift in (-LNAV_WEEK_MODULUS, 0, LNAV_WEEK_MODULUS)]
     return min(candidates, key=lambda week: abs(week - reference_week))
 
 

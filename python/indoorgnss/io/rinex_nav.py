@@ -12,6 +12,7 @@ import datetime as _dt
 from pathlib import Path
 
 from indoorgnss.errors import InputFileError
+from indoorgnss.gnss.constants import HALF_WEEK_S
 from indoorgnss.gnss.ephemeris import GpsEphemeris, KlobucharCoefficients, NavigationData
 from indoorgnss.gnss.time import gps_from_datetime
 from indoorgnss.io.rinex_common import read_version_line
@@ -92,9 +93,9 @@ def _ephemeris(prn: int, toc: _dt.datetime, clock: list[float], orbit: list[list
     toc_week, toc_s = gps_from_datetime(toc)
     week = int(week)
     # The RINEX week goes with toe; keep toe within half a week of toc to be safe at week ends.
-    if toe - toc_s > 302400 and week == toc_week:
+    if toe - toc_s > HALF_WEEK_S and week == toc_week:
         week -= 1
-    elif toc_s - toe > 302400 and week == toc_week:
+    elif toc_s - toe > HALF_WEEK_S and week == toc_week:
         week += 1
     return GpsEphemeris(
         prn=prn,

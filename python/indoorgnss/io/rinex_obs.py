@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.errors import InputFileError
+from indoorgnss.gnss.constants import SECONDS_PER_DAY
 from indoorgnss.gnss.time import datetime_from_gps, gps_from_datetime
 from indoorgnss.io.atomic import write_text_atomically
 from indoorgnss.io.observations import OBSERVATION_COLUMNS, observation_table
@@ -259,12 +260,12 @@ def _field(value: float, lli: int | None = None) -> str:
 
 def _epoch_line(week: int, tow: float, count: int) -> str:
     """A RINEX 3 epoch record for a GPS time."""
-    day_index = int(tow // 86400)
-    seconds_of_day = tow - 86400 * day_index
+    day_index = int(tow // SECONDS_PER_DAY)
+    seconds_of_day = tow - SECONDS_PER_DAY * day_index
     hour = int(seconds_of_day // 3600)
     minute = int((seconds_of_day - 3600 * hour) // 60)
     second = seconds_of_day - 3600 * hour - 60 * minute
-    date = datetime_from_gps(week, 86400 * day_index)
+    date = datetime_from_gps(week, SECONDS_PER_DAY * day_index)
     return f"> {date.year:4d} {date.month:02d} {date.day:02d} {hour:02d} {minute:02d}{second:11.7f}  0{count:3d}"
 
 

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from indoorgnss.gnss.constants import SECONDS_PER_DAY
 from indoorgnss.gnss.time import utc_from_gps
 from indoorgnss.io.atomic import atomic_output
 
@@ -299,7 +300,7 @@ def _nmea_time(gps_week: Any, tow_s: Any, leap_seconds: int | None) -> str:
         return ""
     utc = utc_from_gps(int(gps_week), float(tow_s), leap_seconds)
     centiseconds = round((utc.hour * 3600 + utc.minute * 60 + utc.second + utc.microsecond * 1e-6) * 100)
-    centiseconds %= 86400 * 100  # 23:59:59.996 rounds to 00:00:00.00 (GGA carries no date)
+    centiseconds %= SECONDS_PER_DAY * 100  # 23:59:59.996 rounds to 00:00:00.00 (GGA carries no date)
     seconds, hundredths = divmod(centiseconds, 100)
     hours, seconds = divmod(seconds, 3600)
     minutes, seconds = divmod(seconds, 60)

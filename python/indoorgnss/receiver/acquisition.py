@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS
 
 GPS_PRNS = tuple(range(1, 33))
 
@@ -120,8 +121,8 @@ def predicted_cross_correlation(
 
     count = int(round(coherent_ms * 1e-3 * fs_hz))
     t = np.arange(count) / fs_hz
-    strong_code = _core.sample_code(strong.prn, fs_hz, -strong.code_phase_chips, 1.023e6, count)
-    weak_code = _core.sample_code(weak.prn, fs_hz, -weak.code_phase_chips, 1.023e6, count)
+    strong_code = _core.sample_code(strong.prn, fs_hz, -strong.code_phase_chips, CA_CHIP_RATE_CPS, count)
+    weak_code = _core.sample_code(weak.prn, fs_hz, -weak.code_phase_chips, CA_CHIP_RATE_CPS, count)
     rotation = np.exp(2j * np.pi * (strong.doppler_hz - weak.doppler_hz) * t)
     return float(np.abs(np.mean(strong_code * weak_code * rotation)))
 

@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from indoorgnss.gnss.constants import CA_CODE_LENGTH_CHIPS
 from indoorgnss.io.atomic import atomic_output
 from indoorgnss.receiver.acquisition import AcquisitionResult
 
@@ -42,7 +43,7 @@ def plot_acquisition(
     pool = max(1, surface.shape[1] // 600)
     columns = surface.shape[1] // pool
     pooled = surface[:, : columns * pool].reshape(surface.shape[0], columns, pool).max(axis=2)
-    chips = (np.arange(columns) * pool + pool / 2) * 1023.0 / surface.shape[1]
+    chips = (np.arange(columns) * pool + pool / 2) * CA_CODE_LENGTH_CHIPS / surface.shape[1]
     code_grid, doppler_grid = np.meshgrid(chips, strongest.doppler_bins_hz)
     surface_axes.remove()
     surface_axes = figure.add_subplot(1, 2, 2, projection="3d")

@@ -40,6 +40,7 @@ import numpy as np
 
 from indoorgnss.analysis.detection_theory import metric_threshold
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
 from indoorgnss.receiver.acquisition import (
     GPS_PRNS,
     AcquisitionResult,
@@ -47,10 +48,6 @@ from indoorgnss.receiver.acquisition import (
     AssistWindow,
     cold_windows,
 )
-
-CHIP_RATE_CPS = 1.023e6
-L1_FREQUENCY_HZ = 1575.42e6
-CODE_LENGTH = 1023
 
 # G2 delay in chips of PRN 1..37 (IS-GPS-200 Table 3-I, "Code Delay Chips C/A").
 G2_DELAY_CHIPS = (
@@ -63,8 +60,8 @@ def _lfsr(taps: Sequence[int]) -> np.ndarray:
     """One period of a 10-stage shift register with feedback `taps` (1-based), all ones initially,
     output from stage 10; logic 0/1."""
     register = [1] * 10
-    out = np.empty(CODE_LENGTH, dtype=np.int8)
-    for i in range(CODE_LENGTH):
+    out = np.empty(CA_CODE_LENGTH_CHIPS, dtype=np.int8)
+    for i in range(CA_CODE_LENGTH_CHIPS):
         out[i] = register[9]
         feedback = 0
         for tap in taps:
@@ -90,7 +87,7 @@ def _round(x):
 
 def samples_per_code_period(fs_hz: float) -> tuple[int, bool]:
     """Samples in one code period (rounded) and whether it is a whole number of samples."""
-    exact = fs_hz * CODE_LENGTH / CHIP_RATE_CPS
+    exact = fs_hz * CA_CODE_LENGTH_CHIPS / CA_CHIP_RATE_CPS
     rounded = float(_round(exact))
     return int(rounded), abs(exact - rounded) < 1e-6
 
@@ -102,7 +99,7 @@ def block_starts(fs_hz: float, total_ms: int) -> np.ndarray:
 
 def sampled_replica(prn: int, fs_hz: float, count: int) -> np.ndarray:
     """`count` samples of the PRN's code from a code epoch at sample 0: chip floor(i·1.023 MHz/fs)."""
-    chips = np.floor(np.arange(count) * (CHIP_RATE_CPS / fs_hz)) % CODE_LENGTH
+    chips = np.floor(np.arange(count) * (CA_CHIP_RATE_CPS / fs_hz)) % CA_CODE_LENGTH_CHIPS
     return ca_code(prn)[chips.astype(np.int64)].astype(np.float64)
 
 
@@ -138,7 +135,7 @@ def correlation_surface(
     # Realign each window to the code delay at the first sample: the code Doppler moves the delay by
     # −f/f_L1 per second; rolling a row by d puts its cell i at (i + d) mod n.
     t_mid = starts[::coherent_ms] / fs_hz + 0.5 * coherent_ms * 1e-3  # (K,)
-    drift = _round(bins_hz[:, None] / L1_FREQUENCY_HZ * fs_hz * t_mid[None, :]).astype(np.int64)  # (bins, K)
+    drift = _round(bins_hz[:, None] / GPS_L1_HZ * fs_hz * t_mid[None, :]).astype(np.int64)  # (bins, K)
     source = np.mod(np.arange(n)[None, None, :] - drift[:, :, None], n)
     return np.take_along_axis(power, source, axis=-1).sum(axis=1)
 
@@ -173,7 +170,7 @@ def evaluate_surface(
 ) -> AcquisitionResult:
     """Peak, noise floor, refinement, C/N0 and detection of one finished surface."""
     rows, n = surface.shape
-    samples_per_chip = fs_hz / CHIP_RATE_CPS
+    samples_per_chip = fs_hz / CA_CHIP_RATE_CPS
     in_window = _delays_in_window(window, n, samples_per_chip)
     peak_bin, peak_lag = np.unravel_index(np.argmax(np.where(in_window, surface, -np.inf)), surface.shape)
     peak = np.float64(surface[peak_bin, peak_lag])  # numpy floats: a zero floor gives inf/NaN, as in the core
@@ -247,7 +244,7 @@ def acquire(
     searches it; everything else is done PRN by PRN.
     """
     windows = list(windows) if windows is not None else cold_windows(prns, settings)
-    if not fs_hz > 2 * CHIP_RATE_CPS:
+    if not fs_hz > 2 * CA_CHIP_RATE_CPS:
         raise ConfigurationError(
             f"the sampling rate {fs_hz} Hz is too low for C/A code (more than 2.046 MHz is needed)"
         )

@@ -21,12 +21,8 @@ import pandas as pd
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import CA_CHIP_M, CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
 from indoorgnss.receiver.tracking import STATE_LOST
-
-CA_CHIP_RATE_CPS = 1.023e6
-L1_FREQUENCY_HZ = 1575.42e6
-CHIP_M = SPEED_OF_LIGHT_MPS / CA_CHIP_RATE_CPS
 
 
 @dataclass(frozen=True)
@@ -233,14 +229,14 @@ def replica_open_loop(
 ) -> Replica:
     """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
     reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
-    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / L1_FREQUENCY_HZ)
+    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / GPS_L1_HZ)
     step = rate / fs_hz
-    period = 1023 / step
+    period = CA_CODE_LENGTH_CHIPS / step
     per_segment = max(1, int(segment_s * 1e3))
     starts, phases = [], []
     k = 0
     while True:
-        epoch = (code_delay_chips % 1023) / step + k * period  # fractional sample of code epoch k
+        epoch = (code_delay_chips % CA_CODE_LENGTH_CHIPS) / step + k * period  # fractional sample of code epoch k
         start = math.ceil(epoch)
         if start >= sample_count:
             break
@@ -547,7 +543,7 @@ def estimate_block_columns(
         "periods": count,
         "differential_doppler_hz": differential_doppler,
         "differential_code_chips": differential_code,
-        "differential_code_m": differential_code * CHIP_M,
+        "differential_code_m": differential_code * CA_CHIP_M,
         "doppler_hz": differential_doppler + reference_doppler,  # Equation 4-12
         "reference_doppler_hz": reference_doppler,
         "cn0_dbhz": cn0,

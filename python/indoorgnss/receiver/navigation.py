@@ -21,12 +21,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from indoorgnss.gnss.constants import (
+    LNAV_BIT_PERIOD_S,
+    LNAV_BITS_PER_SUBFRAME,
+    LNAV_BITS_PER_WORD,
+    LNAV_PREAMBLE,
+    LNAV_SUBFRAME_S,
+)
 from indoorgnss.gnss.ephemeris import GpsEphemeris
 from indoorgnss.gnss.lnav import LnavAssembler, check_subframe_parity, how_tow_s, subframe_data_words, subframe_id
 
-BITS_PER_WORD = 30
-BITS_PER_SUBFRAME = 300
-PREAMBLE_BITS = np.array([1, 0, 0, 0, 1, 0, 1, 1], dtype=np.int8)
+PREAMBLE_BITS = np.array([(LNAV_PREAMBLE >> (7 - k)) & 1 for k in range(8)], dtype=np.int8)
+"""The LNAV preamble as logic bits, first bit first (1, 0, 0, 0, 1, 0, 1, 1)."""
 
 
 @dataclass(frozen=True)
@@ -51,8 +57,8 @@ def logic_bits(signed_bits: np.ndarray) -> np.ndarray:
 
 def bits_to_words(logic: np.ndarray) -> list[int]:
     """30-bit words (IS-GPS-200 bit 1 as the most significant) of a run of logic bits (a multiple of 30)."""
-    weights = 1 << np.arange(BITS_PER_WORD - 1, -1, -1, dtype=np.int64)
-    return [int(w) for w in logic.reshape(-1, BITS_PER_WORD).astype(np.int64) @ weights]
+    weights = 1 << np.arange(LNAV_BITS_PER_WORD - 1, -1, -1, dtype=np.int64)
+    return [int(w) for w in logic.reshape(-1, LNAV_BITS_PER_WORD).astype(np.int64) @ weights]
 
 
 def find_subframes(signed_bits: np.ndarray, first_index: int = 0) -> list[Subframe]:
@@ -60,7 +66,7 @@ def find_subframes(signed_bits: np.ndarray, first_index: int = 0) -> list[Subfra
     valid subframe ID), upright or inverted, in order."""
     logic = logic_bits(signed_bits)
     found: list[Subframe] = []
-    last = len(logic) - BITS_PER_SUBFRAME
+    last = len(logic) - LNAV_BITS_PER_SUBFRAME
     position = 0
     while position <= last:
         head = logic[position : position + 8]
@@ -68,7 +74,7 @@ def find_subframes(signed_bits: np.ndarray, first_index: int = 0) -> list[Subfra
         if not (upright or np.array_equal(head, 1 - PREAMBLE_BITS)):
             position += 1
             continue
-        bits = logic[position : position + BITS_PER_SUBFRAME]
+        bits = logic[position : position + LNAV_BITS_PER_SUBFRAME]
         previous = logic[position - 2 : position] if position >= 2 else np.zeros(2, dtype=np.int8)
         if not upright:
             bits, previous = 1 - bits, 1 - previous
@@ -78,8 +84,10 @@ def find_subframes(signed_bits: np.ndarray, first_index: int = 0) -> list[Subfra
             data = subframe_data_words(words, d29, d30)
             sid = subframe_id(data)
             if 1 <= sid <= 5:
-                found.append(Subframe(first_index + position, not upright, sid, how_tow_s(data) - 6.0, tuple(data)))
-                position += BITS_PER_SUBFRAME
+                found.append(
+                    Subframe(first_index + position, not upright, sid, how_tow_s(data) - LNAV_SUBFRAME_S, tuple(data))
+                )
+                position += LNAV_BITS_PER_SUBFRAME
                 continue
         position += 1
     return found
@@ -115,9 +123,9 @@ class NavigationDecoder:
             ephemeris = self.assembler.add(self.prn, list(subframe.data_words), self.receiver_week)
             self.ephemeris = ephemeris or self.ephemeris
         # Keep the bits that a subframe not yet complete may still need (and two before it for D29*/D30*).
-        keep_from = max(0, len(self._bits) - BITS_PER_SUBFRAME - 2)
+        keep_from = max(0, len(self._bits) - LNAV_BITS_PER_SUBFRAME - 2)
         if self.subframes:
-            keep_from = max(keep_from, self.subframes[-1].first_bit - self._first_index + BITS_PER_SUBFRAME - 2)
+            keep_from = max(keep_from, self.subframes[-1].first_bit - self._first_index + LNAV_BITS_PER_SUBFRAME - 2)
         keep_from = min(keep_from, len(self._bits))
         self._bits, self._first_index = self._bits[keep_from:], self._first_index + keep_from
         return new
@@ -133,4 +141,4 @@ class NavigationDecoder:
         if not self.subframes:
             return None
         latest = self.subframes[-1]
-        return latest.transmit_tow_s + (bit_index - latest.first_bit) * 0.02
+        return latest.transmit_tow_s + (bit_index - latest.first_bit) * LNAV_BIT_PERIOD_S

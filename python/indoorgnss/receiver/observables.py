@@ -27,7 +27,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import CA_CODE_PERIOD_S, CA_CODE_PERIODS_PER_BIT, SPEED_OF_LIGHT_MPS
 from indoorgnss.receiver.navigation import Subframe, find_subframes
 from indoorgnss.receiver.tracking import STATE_PLL
 
@@ -38,13 +38,13 @@ INITIAL_FLIGHT_TIME_S = 0.068
 def channel_bits(frame: pd.DataFrame) -> tuple[np.ndarray, int, int]:
     """The signed data bits of a channel's bit-synchronized 20-ms integrations (0 where a bit is
     missing), the bit-edge residue r (ms_index mod 20) and the key of the first bit."""
-    synced = frame[frame["bit_sync"] & (frame["integration_ms"] == 20)]
+    synced = frame[frame["bit_sync"] & (frame["integration_ms"] == CA_CODE_PERIODS_PER_BIT)]
     if synced.empty:
         return np.zeros(0), 0, 0
     ms_index = synced["ms_index"].to_numpy().astype(np.int64)
-    residue = int(ms_index[0] % 20)
-    synced = synced[(ms_index % 20) == residue]
-    keys = (synced["ms_index"].to_numpy().astype(np.int64) - residue) // 20
+    residue = int(ms_index[0] % CA_CODE_PERIODS_PER_BIT)
+    synced = synced[(ms_index % CA_CODE_PERIODS_PER_BIT) == residue]
+    keys = (synced["ms_index"].to_numpy().astype(np.int64) - residue) // CA_CODE_PERIODS_PER_BIT
     bits = np.zeros(int(keys.max() - keys.min() + 1))
     bits[keys - keys.min()] = np.sign(synced["prompt_i"].to_numpy())
     return bits, residue, int(keys.min())
@@ -58,9 +58,9 @@ def transmit_times(frame: pd.DataFrame) -> tuple[pd.DataFrame, Subframe | None]:
     if not subframes:
         return pd.DataFrame(columns=["time_s", "transmit_tow_s"]), None
     sync = subframes[0]
-    first_period = sync.first_bit * 20 + residue
+    first_period = sync.first_bit * CA_CODE_PERIODS_PER_BIT + residue
     end_period = frame["ms_index"].to_numpy().astype(np.int64) + frame["integration_ms"].to_numpy().astype(np.int64)
-    transmit = sync.transmit_tow_s + (end_period - first_period) * 1e-3
+    transmit = sync.transmit_tow_s + (end_period - first_period) * CA_CODE_PERIOD_S
     # Before the channel's first bit-synchronized integration the code-period count is still the same
     # (the channel counts periods from its start), so every record can be timed.
     return pd.DataFrame({"time_s": frame["time_s"].to_numpy(), "transmit_tow_s": transmit}), sync

@@ -11,10 +11,10 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIP_M
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
 from indoorgnss.receiver.block_processing import (
     BLOCK_COLUMNS,
-    CHIP_M,
     BlockConfig,
     PeriodTable,
     Replica,
@@ -120,7 +120,7 @@ def rover_observations(
                 if column in mine:
                     out.loc[index, column] = np.interp(at[inside], t, mine[column].to_numpy(dtype=float))
             out.loc[index, "gps_week"] = mine.gps_week.iloc[0]
-        out["pseudorange_m"] = out.pseudorange_m + out.rover_code_offset_chips * CHIP_M
+        out["pseudorange_m"] = out.pseudorange_m + out.rover_code_offset_chips * CA_CHIP_M
     out["carrier_cycles"] = np.nan
     out["lock"] = out.detected
     return out[ROVER_COLUMNS].sort_values(["receiver_time_s", "prn"], kind="stable").reset_index(drop=True)

@@ -22,17 +22,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, CA_CHIPS_PER_L1_CYCLE, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
 
 STATE_NAMES = {0: "pull-in", 1: "fll", 2: "fll+pll", 3: "pll", 4: "lost"}
 """The `state` column's codes."""
 STATE_PLL = 3
 STATE_LOST = 4
-
-CA_CHIP_RATE_CPS = 1.023e6
-CA_CODE_LENGTH = 1023
-L1_FREQUENCY_HZ = 1575.42e6
-CHIPS_PER_DOPPLER_CYCLE = CA_CHIP_RATE_CPS / L1_FREQUENCY_HZ
-"""Code drift, chips, per cycle of carrier Doppler (carrier-aided code: 1/1540)."""
 
 
 @dataclass(frozen=True)
@@ -160,14 +155,14 @@ def _reacquisition_window(
     from indoorgnss.receiver.acquisition import AssistWindow
 
     at, phase, doppler = anchor
-    rate = CA_CHIP_RATE_CPS * (1.0 + doppler / L1_FREQUENCY_HZ)
+    rate = CA_CHIP_RATE_CPS * (1.0 + doppler / GPS_L1_HZ)
     outage_s = max(0.0, (sample - at) / fs_hz)
-    delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH))
+    delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH_CHIPS))
     doppler_hw = min(
         max(doppler_halfwidth_hz, max_doppler_halfwidth_hz), doppler_halfwidth_hz + doppler_growth_hz_per_s * outage_s
     )
-    code_hw = code_halfwidth_chips + doppler_hw * outage_s * CHIPS_PER_DOPPLER_CYCLE
-    if code_hw >= CA_CODE_LENGTH / 2:
+    code_hw = code_halfwidth_chips + doppler_hw * outage_s * CA_CHIPS_PER_L1_CYCLE
+    if code_hw >= CA_CODE_LENGTH_CHIPS / 2:
         return AssistWindow(prn, doppler, doppler_hw, None, 0.0)
     return AssistWindow(prn, doppler, doppler_hw, delay, code_hw)
 

@@ -23,9 +23,6 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from indoorgnss.gnss.constants import GPS_L1_WAVELENGTH_M
 
-L1_WAVELENGTH_M = GPS_L1_WAVELENGTH_M
-
-
 # --------------------------------------------------------------------------------------------------
 # Open-sky C/N0 versus elevation
 # --------------------------------------------------------------------------------------------------
@@ -178,7 +175,7 @@ def unit_vector_enu(azimuth_rad, elevation_rad) -> np.ndarray:
 def _field(position_enu_m, directions, amplitudes, phases, reference_direction, chunk: int = 65536) -> np.ndarray:
     """sum_i a_i exp(j (2 pi / lambda (u_i - u_s) . r + phi_i)) at positions (n, 3)."""
     r = np.atleast_2d(np.asarray(position_enu_m, dtype=float))
-    k = 2 * np.pi / L1_WAVELENGTH_M
+    k = 2 * np.pi / GPS_L1_WAVELENGTH_M
     rel = (directions - reference_direction).T * k  # (3, N)
     out = np.empty(len(r), dtype=complex)
     for start in range(0, len(r), chunk):
@@ -366,4 +363,4 @@ def wind_up_cycles(yaw_rad) -> np.ndarray:
 def doppler_spread_hz(speed_mps) -> np.ndarray:
     """Maximum Doppler shift v / lambda (Hz) of a scattered L1 path at antenna speed ``speed_mps``; the
     fading relative to the line of sight spans up to twice this."""
-    return np.asarray(speed_mps, dtype=float) / L1_WAVELENGTH_M
+    return np.asarray(speed_mps, dtype=float) / GPS_L1_WAVELENGTH_M

@@ -32,6 +32,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from indoorgnss.errors import ConfigurationError, InputFileError
+from indoorgnss.gnss.time import gps_seconds, split_gps_seconds
 
 Vector3 = tuple[float, float, float]
 
@@ -144,13 +145,12 @@ class Trajectory:
         import pandas as pd
 
         lat, lon, hgt = enu_to_llh(self.position_enu_m, origin_llh)
-        tow = start_tow_s + self.t_s
-        week = gps_week + np.floor_divide(tow, 604800.0).astype("int64")
+        week, tow = split_gps_seconds(start_tow_s + self.t_s, from_week=gps_week)
         att = np.degrees(self.attitude_rad)
         return pd.DataFrame(
             {
                 "gps_week": week,
-                "tow_s": np.mod(tow, 604800.0),
+                "tow_s": tow,
                 "lat_deg": lat,
                 "lon_deg": lon,
                 "height_m": hgt,
@@ -556,7 +556,7 @@ def _from_file(model: TrajectoryFileMotion, t: np.ndarray, origin_llh) -> Trajec
             f"{path}: lacks the trajectory column(s) {', '.join(missing)} (expected {', '.join(required)})"
         )
     try:
-        time = table["gps_week"].to_numpy(float) * 604800.0 + table["tow_s"].to_numpy(float)
+        time = gps_seconds(table["gps_week"].to_numpy(float), table["tow_s"].to_numpy(float))
         lat, lon, hgt = (table[c].to_numpy(float) for c in ("lat_deg", "lon_deg", "height_m"))
     except (ValueError, TypeError):
         raise InputFileError(f"{path}: the trajectory columns must be numbers") from None

@@ -32,9 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
 
-CHIPS_PER_CODE = 1023
-CHIPS_PER_BIT = 20460
 DEFAULT_TARGET_RMS = {16: 1000.0, 8: 8.0}
 """Default RMS of the quantized complex samples, sqrt(mean(I² + Q²)), in LSB."""
 
@@ -81,7 +80,7 @@ class PathTrack:
 
 
 def _code_rate_cps(doppler_hz: float) -> float:
-    return 1.023e6 * (1.0 + doppler_hz / 1575.42e6)
+    return CA_CHIP_RATE_CPS * (1.0 + doppler_hz / GPS_L1_HZ)
 
 
 def constant_doppler_track(
@@ -116,7 +115,7 @@ def amplitude_for_cn0(cn0_dbhz, fs_hz: float, noise_sigma: float = 1.0):
 
 def code_delay_chips(code_chips_at_first_sample: float) -> float:
     """The acquisition's code delay (chips after the first sample at which a code epoch begins)."""
-    return float(np.mod(-code_chips_at_first_sample, CHIPS_PER_CODE))
+    return float(np.mod(-code_chips_at_first_sample, CA_CODE_LENGTH_CHIPS))
 
 
 def synthesize(

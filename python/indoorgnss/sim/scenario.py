@@ -35,7 +35,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from indoorgnss.errors import ConfigurationError, InputFileError
-from indoorgnss.gnss.constants import SECONDS_PER_WEEK
+from indoorgnss.gnss.constants import CA_MAIN_LOBE_HZ, SECONDS_PER_DAY, SECONDS_PER_WEEK
 from indoorgnss.gnss.time import gps_from_datetime
 from indoorgnss.sim.channel import ENVIRONMENTS, OpenSkyCn0Model
 from indoorgnss.sim.motion import MotionModel, StaticMotion
@@ -44,8 +44,6 @@ DEFAULT_START_GPST = _dt.datetime(2022, 1, 1, 0, 0, 0)
 """Start of a scenario without a nav file and without a start: 2022-01-01 00:00 GPST (GPS week 2190,
 518 400 s), the day of ../shared/data/nav/brdc0010.22n."""
 
-C_A_MAIN_LOBE_HZ = 2.046e6
-"""Null-to-null bandwidth of the C/A-code main lobe, Hz: the least complex sampling rate."""
 
 FULL_SCALE_LSB = {"int16": 32767, "int8": 127}
 """Largest sample magnitude of each quantization, LSB."""
@@ -128,8 +126,8 @@ class FrontEndConfig(_Model):
     @field_validator("fs_hz")
     @classmethod
     def _main_lobe(cls, fs_hz: float) -> float:
-        if fs_hz < C_A_MAIN_LOBE_HZ:
-            raise ValueError(f"{fs_hz:g} Hz is below the C/A main lobe ({C_A_MAIN_LOBE_HZ:g} Hz)")
+        if fs_hz < CA_MAIN_LOBE_HZ:
+            raise ValueError(f"{fs_hz:g} Hz is below the C/A main lobe ({CA_MAIN_LOBE_HZ:g} Hz)")
         return fs_hz
 
     @field_validator("if_hz")
@@ -298,7 +296,7 @@ class Scenario(_Model):
     )
     description: str = Field("", description="free text")
     start: StartConfig = Field(default_factory=StartConfig, description="GPS start time")
-    duration_s: float = Field(60.0, gt=0.0, le=86400.0, description="length of the simulated run, s")
+    duration_s: float = Field(60.0, gt=0.0, le=float(SECONDS_PER_DAY), description="length of the simulated run, s")
     nav_file: Path | None = Field(None, description="RINEX navigation file; none = built-in nominal constellation")
     site: SiteConfig = Field(default_factory=SiteConfig, description="origin of the local ENU frame")
     reference: AntennaConfig = Field(default_factory=AntennaConfig, description="outdoor reference antenna")

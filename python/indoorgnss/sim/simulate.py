@@ -44,12 +44,21 @@ from scipy.interpolate import CubicHermiteSpline
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.gnss.atmosphere import klobuchar_delay_m, troposphere_delay_m
-from indoorgnss.gnss.constants import EARTH_ROTATION_RATE_RADPS, GPS_L1_WAVELENGTH_M, SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import (
+    CA_CHIP_RATE_CPS,
+    EARTH_ROTATION_RATE_RADPS,
+    GPS_L1_HZ,
+    GPS_L1_WAVELENGTH_M,
+    LNAV_BIT_RATE_BPS,
+    SECONDS_PER_WEEK,
+    SPEED_OF_LIGHT_MPS,
+)
 from indoorgnss.gnss.ephemeris import GpsEphemeris, select
 from indoorgnss.gnss.frames import ecef_to_enu_matrix, ecef_to_geodetic, geodetic_to_ecef
 from indoorgnss.gnss.lnav import LnavAssembler
 from indoorgnss.gnss.lnav_encode import encode_subframe, navigation_bits
 from indoorgnss.gnss.orbits import satellite_state
+from indoorgnss.gnss.time import gps_seconds, split_gps_seconds
 from indoorgnss.io.atomic import atomic_output, write_text_atomically
 from indoorgnss.io.rinex_nav import write_rinex_nav
 from indoorgnss.sim.channel import SatelliteChannel, make_channel, open_sky_cn0_dbhz, wind_up_cycles
@@ -59,7 +68,6 @@ from indoorgnss.sim.oscillator import clock_errors
 from indoorgnss.sim.paths import PathTrack, quantize, synthesize
 from indoorgnss.sim.scenario import AntennaConfig, Scenario, StartConfig, scenario_to_toml
 
-CHIP_RATE_CPS = 1.023e6
 ANTENNAS = ("reference", "rover")
 BLOCK_S = 1.0
 """Length of one synthesis block, s: the unit of progress and of what an interrupted run keeps."""
@@ -105,13 +113,6 @@ def as_broadcast(ephemeris: GpsEphemeris, gps_week: int, tow_s: float) -> GpsEph
     if decoded is None:
         raise ConfigurationError(f"PRN {ephemeris.prn}: its ephemeris does not survive LNAV encoding")
     return decoded
-
-
-def split_week(gps_week: int, tow_s):
-    """(GPS week, seconds of week) with the seconds folded into [0, 604800) (arrays accepted)."""
-    tow = np.asarray(tow_s, dtype=float)
-    weeks = np.floor(tow / 604800.0).astype(np.int64)
-    return gps_week + weeks, tow - weeks * 604800.0
 
 
 class _SatelliteOrbit:
@@ -177,7 +178,7 @@ class Simulator:
         # Code chips count from a whole second before the start, so that chip 0 is a code epoch and
         # the bit index is a whole multiple of 50 bits per second from the GPS epoch.
         self.chip_origin_tow_s = math.floor(self.tow0_s) - 1.0
-        self.bit_origin_index = int(round((self.gps_week * 604800 + self.chip_origin_tow_s) * 50))
+        self.bit_origin_index = int(round(gps_seconds(self.gps_week, self.chip_origin_tow_s) * LNAV_BIT_RATE_BPS))
         visible = visible_satellites(
             ephemerides, self.site_ecef_m, self.gps_week, self.tow0_s, scenario.elevation_mask_deg
         )
@@ -228,7 +229,7 @@ class Simulator:
         elevation = np.arctan2(enu[:, 2], np.hypot(enu[:, 0], enu[:, 1]))
         iono = np.array(
             [
-                klobuchar_delay_m(self.iono, self.site_lat_rad, self.site_lon_rad, a, e, t % 604800)
+                klobuchar_delay_m(self.iono, self.site_lat_rad, self.site_lon_rad, a, e, t % SECONDS_PER_WEEK)
                 for a, e, t in zip(azimuth, elevation, coarse)
             ]
         )
@@ -296,7 +297,7 @@ class Simulator:
             # The chip count from the chip origin, with the large seconds of week cancelled first (f64).
             code_chips = (
                 (self.tow0_s - self.chip_origin_tow_s) + t_s - pseudorange / SPEED_OF_LIGHT_MPS
-            ) * CHIP_RATE_CPS
+            ) * CA_CHIP_RATE_CPS
             carrier_cycles = -carrier_range / GPS_L1_WAVELENGTH_M + wind_up + gain_phase
             common = dict(
                 prn=sat.prn,
@@ -318,7 +319,7 @@ class Simulator:
                 phase = self._continuous_phase((antenna, sat.prn, "nlos", environment), epochs, gain)
                 tracks.append(
                     PathTrack(
-                        code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CHIP_RATE_CPS,
+                        code_chips=code_chips - delay_m / SPEED_OF_LIGHT_MPS * CA_CHIP_RATE_CPS,
                         # Its carrier phase offset is inside the secondary field's random phases.
                         carrier_cycles=carrier_cycles - gain_phase + phase,
                         amplitude=amplitude_open * np.abs(gain),
@@ -339,7 +340,7 @@ class Simulator:
             blocked = np.zeros(len(t_s), dtype=bool)
             for j, environment in enumerate(config.environments):
                 blocked |= (weights[:, j] > 0.5) & self.channels[(antenna, sat.prn, environment)].blocked
-            week, tow = split_week(self.gps_week, receive_clock_tow)
+            week, tow = split_gps_seconds(receive_clock_tow, from_week=self.gps_week)
             rows.append(
                 pd.DataFrame(
                     {
@@ -456,7 +457,7 @@ def ion_metadata_xml(scenario: Scenario, files: dict[str, str]) -> str:
     <source id="rover-antenna"><type>Patch</type><polarization>RHCP</polarization></source>
   </system>
   <band id="L1">
-    <centerfreq format="Hz">1575420000.0</centerfreq>
+    <centerfreq format="Hz">{GPS_L1_HZ!r}</centerfreq>
     <translatedfreq format="Hz">{front_end.if_hz!r}</translatedfreq>
     <delaybias format="sec">0.0</delaybias>
   </band>
@@ -479,7 +480,7 @@ def trajectory_table(simulator: Simulator, antenna: str, duration_s: float) -> p
     rate = trajectory.angular_rate_body_radps[keep]
     velocity = trajectory.velocity_enu_mps[keep]
     position = trajectory.position_enu_m[keep]
-    week, tow = split_week(simulator.gps_week, simulator.tow0_s + t)
+    week, tow = split_gps_seconds(simulator.tow0_s + t, from_week=simulator.gps_week)
     return pd.DataFrame(
         {
             "antenna": antenna,

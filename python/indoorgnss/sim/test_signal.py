@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.gnss.constants import CA_CODE_LENGTH_CHIPS
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,7 @@ def random_satellites(
         TestSatellite(
             prn=int(prn),
             doppler_hz=float(rng.uniform(-doppler_halfwidth_hz, doppler_halfwidth_hz)),
-            code_phase_chips=float(rng.uniform(0, 1023)),
+            code_phase_chips=float(rng.uniform(0, CA_CODE_LENGTH_CHIPS)),
             cn0_dbhz=cn0_dbhz,
             carrier_phase_rad=float(rng.uniform(0, 2 * np.pi)),
         )
