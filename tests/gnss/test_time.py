@@ -22,6 +22,15 @@ def test_round_trip_and_continuous_seconds():
     assert gt.split_gps_seconds(gt.gps_seconds(week, tow)) == (week, pytest.approx(tow))
 
 
+def test_split_seconds_of_week_past_the_week_end():
+    # seconds counted from the start of a week fold into the next weeks, exactly (arrays and scalars)
+    weeks, tows = gt.split_gps_seconds(np.array([0.0, 604_799.5, 604_800.0, 1_209_600.25]), from_week=2190)
+    assert weeks.tolist() == [2190, 2190, 2191, 2192] and weeks.dtype == np.int64
+    assert tows.tolist() == [0.0, 604_799.5, 0.0, 0.25]
+    assert gt.split_gps_seconds(604_801.5, from_week=2190) == (2191, 1.5)
+    assert gt.split_gps_seconds(-1.0, from_week=2190) == (2189, 604_799.0)
+
+
 @pytest.mark.parametrize(
     "broadcast, reference, full",
     [(1023, 2051, 2047), (3, 2051, 2051), (1000, 1023, 1000), (5, 1023, 1029), (1020, 1026, 1020)],

@@ -2,8 +2,9 @@
 
 Truth files have five columns — GPS week, seconds of week, latitude (deg), longitude (deg), ellipsoidal
 height (m) — separated by commas or whitespace, with or without a header line (as UrbanNav's
-``groundTruth_TST.csv``). Trajectory tables use DESIGN.md's columns (``gps_week``, ``tow_s``,
-``lat_deg``, ``lon_deg``, ``height_m``, ``ve_mps``, ``vn_mps``, ``vu_mps``) plus any extra columns.
+``groundTruth_TST.csv``; ``io.schema.REFERENCE_TRUTH``). Trajectory tables use DESIGN.md's columns
+(``io.schema.TRAJECTORY``: ``gps_week``, ``tow_s``, ``lat_deg``, ``lon_deg``, ``height_m``, ``ve_mps``,
+``vn_mps``, ``vu_mps``) plus any extra columns.
 """
 
 from __future__ import annotations
@@ -15,9 +16,7 @@ import pandas as pd
 
 from indoorgnss.errors import InputFileError
 from indoorgnss.io.atomic import write_text_atomically
-
-TRAJECTORY_COLUMNS = ("gps_week", "tow_s", "lat_deg", "lon_deg", "height_m", "ve_mps", "vn_mps", "vu_mps")
-TRUTH_COLUMNS = ("gps_week", "tow_s", "lat_deg", "lon_deg", "height_m")
+from indoorgnss.io.schema import REFERENCE_TRUTH, TRAJECTORY, check_table
 
 
 def read_truth(path: str | Path) -> pd.DataFrame:
@@ -51,18 +50,16 @@ def read_truth(path: str | Path) -> pd.DataFrame:
         rows.append(values)
     if not rows:
         raise InputFileError(f"{path}: no truth rows")
-    table = pd.DataFrame(rows, columns=list(TRUTH_COLUMNS))
+    table = pd.DataFrame(rows, columns=list(REFERENCE_TRUTH.names))
     table["gps_week"] = table["gps_week"].astype("int64")
-    return table.sort_values(["gps_week", "tow_s"]).reset_index(drop=True)
+    return check_table(
+        table.sort_values(["gps_week", "tow_s"]).reset_index(drop=True), REFERENCE_TRUTH, source=str(path)
+    )
 
 
 def format_trajectory_csv(table: pd.DataFrame) -> str:
     """CSV text of a trajectory table: DESIGN.md's columns first, then the others; NaN as empty."""
-    missing = [name for name in TRAJECTORY_COLUMNS if name not in table.columns]
-    if missing:
-        raise ValueError(f"the trajectory table lacks the column(s) {', '.join(missing)}")
-    ordered = list(TRAJECTORY_COLUMNS) + [c for c in table.columns if c not in TRAJECTORY_COLUMNS]
-    return table[ordered].to_csv(index=False, na_rep="", float_format="%.12g")
+    return check_table(table, TRAJECTORY, order=True).to_csv(index=False, na_rep="", float_format="%.12g")
 
 
 def write_trajectory_csv(table: pd.DataFrame, path: str | Path) -> None:
@@ -76,7 +73,4 @@ def read_trajectory_csv(path: str | Path) -> pd.DataFrame:
         table = pd.read_csv(path)
     except (OSError, pd.errors.ParserError) as error:
         raise InputFileError(f"{path}: cannot read the trajectory CSV ({error})") from None
-    missing = [name for name in TRAJECTORY_COLUMNS if name not in table.columns]
-    if missing:
-        raise InputFileError(f"{path}: lacks the trajectory column(s) {', '.join(missing)}")
-    return table
+    return check_table(table, TRAJECTORY, source=str(path))

@@ -1,7 +1,7 @@
 """Trajectory exports for other tools: KML 2.2 (Google Earth), GeoJSON (RFC 7946), NMEA 0183 GGA.
 
-All three take a trajectory table with DESIGN.md's columns (at least ``gps_week``, ``tow_s``,
-``lat_deg``, ``lon_deg``, ``height_m``; optionally ``num_sats``, ``hdop``, ``status``) and write their
+All three take a trajectory table with DESIGN.md's columns (``io.schema.TRAJECTORY_EXPORT``: at least
+``gps_week``, ``tow_s``, ``lat_deg``, ``lon_deg``, ``height_m``; optionally ``num_sats``, ``hdop``, ``status``) and write their
 file atomically (``indoorgnss.io.atomic``): it appears complete under its name or not at all.
 
 An epoch is *valid* when its latitude and longitude are finite and, where a ``status`` column exists,
@@ -26,10 +26,9 @@ import pandas as pd
 from indoorgnss.gnss.constants import SECONDS_PER_DAY
 from indoorgnss.gnss.time import utc_from_gps
 from indoorgnss.io.atomic import atomic_output
+from indoorgnss.io.schema import TRAJECTORY_EXPORT, check_table
 
 KML_NAMESPACE = "http://www.opengis.net/kml/2.2"
-REQUIRED_COLUMNS = ("gps_week", "tow_s", "lat_deg", "lon_deg", "height_m")
-OPTIONAL_COLUMNS = ("num_sats", "hdop", "status")
 MAX_KML_PLACEMARKS = 2000
 
 
@@ -37,9 +36,7 @@ MAX_KML_PLACEMARKS = 2000
 
 
 def _check_columns(trajectory: pd.DataFrame) -> None:
-    missing = [name for name in REQUIRED_COLUMNS if name not in trajectory.columns]
-    if missing:
-        raise ValueError(f"the trajectory table lacks the column(s) {', '.join(missing)}")
+    check_table(trajectory, TRAJECTORY_EXPORT, types=False)
 
 
 def _status_text(value: Any) -> str | None:
@@ -91,7 +88,7 @@ def _write_bytes_atomically(path: str | os.PathLike, data: bytes) -> None:
 
 
 def _optional_columns(trajectory: pd.DataFrame) -> list[str]:
-    return [name for name in OPTIONAL_COLUMNS if name in trajectory.columns]
+    return [name for name in TRAJECTORY_EXPORT.optional_names if name in trajectory.columns]
 
 
 def _property(name: str, value: Any) -> Any:

@@ -18,6 +18,7 @@ from indoorgnss.gnss.ephemeris import EphemerisStore, NavigationData
 from indoorgnss.gnss.frames import ecef_to_geodetic
 from indoorgnss.gnss.orbits import transmit_state
 from indoorgnss.io.observations import epochs
+from indoorgnss.io.schema import SOLUTIONS, check_table
 from indoorgnss.positioning.wls import (
     Fit,
     PseudorangeInput,
@@ -136,6 +137,9 @@ def solve_table(
     config: SolverConfig = SolverConfig(),
     velocity: bool = False,
 ) -> pd.DataFrame:
-    """The trajectory table (DESIGN.md columns plus clock, DOP, satellite-count and status columns) of
-    single-point solutions at every epoch of an observation table."""
-    return pd.DataFrame(list(iter_solutions(observations, navigation, config, velocity)))
+    """The trajectory table (DESIGN.md columns plus clock, DOP, satellite-count and status columns:
+    `io.schema.SOLUTIONS`) of single-point solutions at every epoch of an observation table (no columns
+    without epochs)."""
+    rows = list(iter_solutions(observations, navigation, config, velocity))
+    table = pd.DataFrame(rows)
+    return check_table(table, SOLUTIONS) if rows else table

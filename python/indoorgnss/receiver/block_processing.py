@@ -22,6 +22,7 @@ import pandas as pd
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.gnss.constants import CA_CHIP_M, CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
+from indoorgnss.io.schema import BLOCK_ESTIMATES, check_table
 from indoorgnss.receiver.tracking import STATE_LOST
 
 
@@ -443,7 +444,9 @@ def blocks_frame(parts: list[dict[str, np.ndarray]]) -> pd.DataFrame:
     parts = [p for p in parts if p is not None]
     if not parts:
         return pd.DataFrame(columns=BLOCK_COLUMNS)
-    return pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS})
+    return check_table(
+        pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS}), BLOCK_ESTIMATES
+    )
 
 
 def estimate_block_columns(
@@ -608,26 +611,8 @@ def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.Data
     return out
 
 
-BLOCK_COLUMNS = [
-    "prn",
-    "receiver_time_s",
-    "periods",
-    "differential_doppler_hz",
-    "differential_code_chips",
-    "differential_code_m",
-    "doppler_hz",
-    "reference_doppler_hz",
-    "cn0_dbhz",
-    "reference_cn0_dbhz",
-    "detected",
-    "detection_statistic",
-    "threshold",
-    "rover_code_offset_chips",
-    "reference_code_offset_chips",
-    "peak_on_edge",
-    "cross_correlation_prn",
-]
-"""Columns of `estimate_blocks`: per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
+BLOCK_COLUMNS = list(BLOCK_ESTIMATES.names)
+"""Columns of `estimate_blocks` (`io.schema.BLOCK_ESTIMATES`): per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
 rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both C/N0 (the
 rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
 correlators), the

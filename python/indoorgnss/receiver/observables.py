@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.gnss.constants import CA_CODE_PERIOD_S, CA_CODE_PERIODS_PER_BIT, SPEED_OF_LIGHT_MPS
+from indoorgnss.io.schema import OBSERVATIONS, check_table
 from indoorgnss.receiver.navigation import Subframe, find_subframes
 from indoorgnss.receiver.tracking import STATE_PLL
 
@@ -85,9 +86,7 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
     timed = {prn: (t, tracks[prn]) for prn, (t, sync) in synchronized.items() if sync is not None}
     epochs = observation_epochs({prn: t for prn, (t, _) in timed.items()}, rate_hz)
     if not timed or epochs.size == 0:
-        return pd.DataFrame(
-            columns=["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock"]
-        )
+        return pd.DataFrame(columns=list(OBSERVATIONS.required_names))
     # The receiver clock: the first epoch's latest transmit time plus the nominal flight time.
     latest = max(
         np.interp(epochs[0], t["time_s"], t["transmit_tow_s"])
@@ -127,4 +126,5 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
                 }
             )
         )
-    return pd.concat(rows, ignore_index=True).sort_values(["tow_s", "prn"], kind="stable").reset_index(drop=True)
+    table = pd.concat(rows, ignore_index=True).sort_values(["tow_s", "prn"], kind="stable").reset_index(drop=True)
+    return check_table(table, OBSERVATIONS)

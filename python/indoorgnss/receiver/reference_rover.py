@@ -12,6 +12,7 @@ import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.gnss.constants import CA_CHIP_M
+from indoorgnss.io.schema import ROVER_FROM_REFERENCE, ROVER_OBSERVATIONS, check_table
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
 from indoorgnss.receiver.block_processing import (
     BLOCK_COLUMNS,
@@ -32,29 +33,8 @@ OPEN_LOOP_BELOW_S = 1.0
 """Recordings shorter than this are too short for tracking to pull in: the reference's acquisition
 gives an open-loop replica instead."""
 
-ROVER_COLUMNS = [
-    "gps_week",
-    "tow_s",
-    "prn",
-    "pseudorange_m",
-    "doppler_hz",
-    "carrier_cycles",
-    "cn0_dbhz",
-    "lock",
-    "receiver_time_s",
-    "differential_doppler_hz",
-    "differential_code_chips",
-    "differential_code_m",
-    "reference_doppler_hz",
-    "reference_cn0_dbhz",
-    "detected",
-    "detection_statistic",
-    "threshold",
-    "cross_correlation_prn",
-    "elevation_deg",
-    "azimuth_deg",
-]
-"""The rover observation table: the DESIGN.md observation columns (rover's absolute values; carrier phase is
+ROVER_COLUMNS = list(ROVER_OBSERVATIONS.names)
+"""The rover observation table (`io.schema.ROVER_OBSERVATIONS`): the DESIGN.md observation columns (rover's absolute values; carrier phase is
 not estimated, NaN; lock = detected) plus the differential estimates of `BLOCK_COLUMNS`."""
 
 
@@ -104,7 +84,7 @@ def rover_observations(
     if blocks.empty:
         return pd.DataFrame(columns=ROVER_COLUMNS)
     out = blocks.copy()
-    for column in ["gps_week", "tow_s", "pseudorange_m", "elevation_deg", "azimuth_deg"]:
+    for column in ["gps_week", *ROVER_FROM_REFERENCE]:
         out[column] = np.nan
     if reference_observations is not None and not reference_observations.empty:
         ref = reference_observations
@@ -116,14 +96,15 @@ def rover_observations(
             at = rows.receiver_time_s.to_numpy()
             inside = (at >= t[0] - 1e-9) & (at <= t[-1] + 1e-9)
             index = rows.index[inside]
-            for column in ["tow_s", "pseudorange_m", "elevation_deg", "azimuth_deg"]:
+            for column in ROVER_FROM_REFERENCE:
                 if column in mine:
                     out.loc[index, column] = np.interp(at[inside], t, mine[column].to_numpy(dtype=float))
             out.loc[index, "gps_week"] = mine.gps_week.iloc[0]
         out["pseudorange_m"] = out.pseudorange_m + out.rover_code_offset_chips * CA_CHIP_M
     out["carrier_cycles"] = np.nan
     out["lock"] = out.detected
-    return out[ROVER_COLUMNS].sort_values(["receiver_time_s", "prn"], kind="stable").reset_index(drop=True)
+    out = out[ROVER_COLUMNS].sort_values(["receiver_time_s", "prn"], kind="stable").reset_index(drop=True)
+    return check_table(out, ROVER_OBSERVATIONS)
 
 
 EMIT_EVERY_S = 2.0

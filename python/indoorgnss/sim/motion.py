@@ -33,6 +33,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.gnss.time import gps_seconds, split_gps_seconds
+from indoorgnss.io.schema import MOTION_FILE, TRAJECTORY, check_table
 
 Vector3 = tuple[float, float, float]
 
@@ -147,7 +148,7 @@ class Trajectory:
         lat, lon, hgt = enu_to_llh(self.position_enu_m, origin_llh)
         week, tow = split_gps_seconds(start_tow_s + self.t_s, from_week=gps_week)
         att = np.degrees(self.attitude_rad)
-        return pd.DataFrame(
+        table = pd.DataFrame(
             {
                 "gps_week": week,
                 "tow_s": tow,
@@ -162,6 +163,7 @@ class Trajectory:
                 "yaw_deg": np.mod(att[:, 2], 360.0),
             }
         )
+        return check_table(table, TRAJECTORY)
 
     def interpolate(self, t_s) -> Trajectory:
         """The trajectory at other times inside [t_s[0], t_s[-1]].
@@ -549,8 +551,8 @@ def _from_file(model: TrajectoryFileMotion, t: np.ndarray, origin_llh) -> Trajec
         table = pd.read_csv(path, comment="#")
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as error:
         raise InputFileError(f"{path}: cannot read the trajectory CSV ({error})") from None
-    required = ["gps_week", "tow_s", "lat_deg", "lon_deg", "height_m"]
-    missing = [c for c in required if c not in table.columns]
+    required = MOTION_FILE.required_names
+    missing = MOTION_FILE.missing(table)
     if missing:
         raise InputFileError(
             f"{path}: lacks the trajectory column(s) {', '.join(missing)} (expected {', '.join(required)})"
@@ -570,8 +572,8 @@ def _from_file(model: TrajectoryFileMotion, t: np.ndarray, origin_llh) -> Trajec
     spline = make_interp_spline(rel, enu, k=k)
     pos, vel = spline(t), spline.derivative(1)(t)
     acc = spline.derivative(2)(t) if k >= 2 else np.zeros_like(pos)
-    if all(c in table.columns for c in ("roll_deg", "pitch_deg", "yaw_deg")):
-        angles = np.radians(table[["roll_deg", "pitch_deg", "yaw_deg"]].to_numpy(float))
+    if all(c in table.columns for c in MOTION_FILE.optional_names):
+        angles = np.radians(table[list(MOTION_FILE.optional_names)].to_numpy(float))
         angles = np.unwrap(angles, axis=0)
         ka = min(3, len(rel) - 1)
         att_spline = make_interp_spline(rel, angles, k=ka)

@@ -61,6 +61,7 @@ from indoorgnss.gnss.orbits import satellite_state
 from indoorgnss.gnss.time import gps_seconds, split_gps_seconds
 from indoorgnss.io.atomic import atomic_output, write_text_atomically
 from indoorgnss.io.rinex_nav import write_rinex_nav
+from indoorgnss.io.schema import TRUTH_OBSERVATIONS, TRUTH_TRAJECTORY, check_table
 from indoorgnss.sim.channel import SatelliteChannel, make_channel, open_sky_cn0_dbhz, wind_up_cycles
 from indoorgnss.sim.constellation import load_ephemerides, visible_satellites
 from indoorgnss.sim.motion import Trajectory, simulate_motion
@@ -626,9 +627,11 @@ def _write_truth(
     write_text_atomically(files["metadata"], ion_metadata_xml(scenario, names))
     write_rinex_nav([s.ephemeris for s in simulator.satellites], files["navigation"], simulator.iono)
     observations = pd.concat(truth_blocks, ignore_index=True).sort_values(["t_s", "antenna", "prn"], kind="stable")
+    observations = check_table(observations.drop(columns=["t_s"]), TRUTH_OBSERVATIONS)
     with atomic_output(files["truth_observations"]) as temporary:
-        observations.drop(columns=["t_s"]).to_csv(temporary, index=False, float_format="%.12g")
+        observations.to_csv(temporary, index=False, float_format="%.12g")
     trajectories = pd.concat([trajectory_table(simulator, a, duration_s) for a in ANTENNAS], ignore_index=True)
+    trajectories = check_table(trajectories, TRUTH_TRAJECTORY)
     with atomic_output(files["truth_trajectory"]) as temporary:
         trajectories.to_csv(temporary, index=False, float_format="%.12g")
     write_text_atomically(files["scenario"], scenario_to_toml(resolved_scenario(simulator, duration_s)))
