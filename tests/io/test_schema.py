@@ -140,6 +140,5 @@ def test_producers_column_lists_come_from_the_schemas():
 
 def test_docs_page_is_the_rendered_schema():
     assert DOCS_PAGE.read_text() == schema.render_markdown(), (
-        "docs/tables.md differs from io/schema.py; regenerate it with "
-        "python -c \"from indoorgnss.io.schema import render_markdown; print(render_markdown(), end='')\" > docs/tables.md"
+        "docs/tables.md differs from io/schema.py: regenerate it with io.schema.render_markdown() (see its head)"
     )

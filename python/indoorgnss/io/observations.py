@@ -2,9 +2,9 @@
 
 Container: a ``pandas.DataFrame`` — long format, one row per measurement, with the columns of
 ``OBSERVATION_COLUMNS`` (the required columns of ``io.schema.OBSERVATIONS``; optionally ``elevation_deg``,
-``azimuth_deg`` and others). A DataFrame is chosen because it is the standard table of the scientific Python stack, reads and writes CSV and Parquet,
-and groups by epoch directly; ``observation_table`` builds one from a dict of numpy columns (the form the
-Rust receiver and the readers produce) and checks it.
+``azimuth_deg`` and others). A DataFrame is chosen because it is the standard table of the scientific Python
+stack, reads and writes CSV and Parquet, and groups by epoch directly; ``observation_table`` builds one
+from a dict of numpy columns (the form the Rust receiver and the readers produce) and checks it.
 
 Columns: ``gps_week`` (int), ``tow_s`` (receiver time of reception, s of week), ``prn`` (GPS PRN, int),
 ``pseudorange_m``, ``doppler_hz`` (positive when the range shrinks), ``carrier_cycles``, ``cn0_dbhz``,

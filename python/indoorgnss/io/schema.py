@@ -169,13 +169,12 @@ _CATALOGUE = {
 
 
 def _column(name: str, required: bool = True, **override: str) -> Column:
-    """A shared column of ``_CATALOGUE`` (or a new one, given kind, unit and description), with the
-    fields in ``override`` replaced for this table."""
-    base = _CATALOGUE.get(name) or Column(name, override.pop("kind"), override.pop("unit"), override.pop("description"))
-    return replace(base, required=required, **override)
+    """The shared column ``name`` of ``_CATALOGUE``, with the fields in ``override`` replaced for one table."""
+    return replace(_CATALOGUE[name], required=required, **override)
 
 
 def _float(name: str, unit: str, description: str, required: bool = True) -> Column:
+    """A column of floats that only one table has."""
     return Column(name, "float", unit, description, required)
 
 

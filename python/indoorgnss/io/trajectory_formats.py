@@ -1,8 +1,9 @@
 """Trajectory exports for other tools: KML 2.2 (Google Earth), GeoJSON (RFC 7946), NMEA 0183 GGA.
 
 All three take a trajectory table with DESIGN.md's columns (``io.schema.TRAJECTORY_EXPORT``: at least
-``gps_week``, ``tow_s``, ``lat_deg``, ``lon_deg``, ``height_m``; optionally ``num_sats``, ``hdop``, ``status``) and write their
-file atomically (``indoorgnss.io.atomic``): it appears complete under its name or not at all.
+``gps_week``, ``tow_s``, ``lat_deg``, ``lon_deg``, ``height_m``; optionally ``num_sats``, ``hdop``,
+``status``) and write their file atomically (``indoorgnss.io.atomic``): it appears complete under its
+name or not at all.
 
 An epoch is *valid* when its latitude and longitude are finite and, where a ``status`` column exists,
 its status is ``"ok"``. The KML and GeoJSON track (LineString) joins the valid epochs; their per-epoch

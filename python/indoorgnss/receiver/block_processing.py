@@ -612,12 +612,11 @@ def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.Data
 
 
 BLOCK_COLUMNS = list(BLOCK_ESTIMATES.names)
-"""Columns of `estimate_blocks` (`io.schema.BLOCK_ESTIMATES`): per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
-rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both C/N0 (the
-rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
-correlators), the
-detection decision and statistic (peak energy over the noise floor) against its threshold, and the rover's
-and reference's code offsets from the replica (chips; the rover's pseudorange is the reference's plus the
+"""Columns of `estimate_blocks` (`io.schema.BLOCK_ESTIMATES`): per block, the differential Doppler f_rr (Hz) and code
+delay (chips, m), the rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both
+C/N0 (the rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
+correlators), the detection decision and statistic (peak energy over the noise floor) against its threshold, and the
+rover's and reference's code offsets from the replica (chips; the rover's pseudorange is the reference's plus the
 rover offset); cross_correlation_prn is 0 or the satellite whose C/A cross-correlation may bias the block
 (`flag_cross_correlation`)."""
 

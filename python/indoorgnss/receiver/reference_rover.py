@@ -34,8 +34,9 @@ OPEN_LOOP_BELOW_S = 1.0
 gives an open-loop replica instead."""
 
 ROVER_COLUMNS = list(ROVER_OBSERVATIONS.names)
-"""The rover observation table (`io.schema.ROVER_OBSERVATIONS`): the DESIGN.md observation columns (rover's absolute values; carrier phase is
-not estimated, NaN; lock = detected) plus the differential estimates of `BLOCK_COLUMNS`."""
+"""The rover observation table (`io.schema.ROVER_OBSERVATIONS`): the DESIGN.md observation columns
+(rover's absolute values; carrier phase is not estimated, NaN; lock = detected) plus the differential
+estimates of `BLOCK_COLUMNS`."""
 
 
 @dataclass
