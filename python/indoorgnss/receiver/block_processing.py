@@ -21,12 +21,9 @@ import pandas as pd
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import CA_CHIP_M, CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
+from indoorgnss.io.schema import BLOCK_ESTIMATES, check_table
 from indoorgnss.receiver.tracking import STATE_LOST
-
-CA_CHIP_RATE_CPS = 1.023e6
-L1_FREQUENCY_HZ = 1575.42e6
-CHIP_M = SPEED_OF_LIGHT_MPS / CA_CHIP_RATE_CPS
 
 
 @dataclass(frozen=True)
@@ -233,14 +230,14 @@ def replica_open_loop(
 ) -> Replica:
     """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
     reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
-    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / L1_FREQUENCY_HZ)
+    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / GPS_L1_HZ)
     step = rate / fs_hz
-    period = 1023 / step
+    period = CA_CODE_LENGTH_CHIPS / step
     per_segment = max(1, int(segment_s * 1e3))
     starts, phases = [], []
     k = 0
     while True:
-        epoch = (code_delay_chips % 1023) / step + k * period  # fractional sample of code epoch k
+        epoch = (code_delay_chips % CA_CODE_LENGTH_CHIPS) / step + k * period  # fractional sample of code epoch k
         start = math.ceil(epoch)
         if start >= sample_count:
             break
@@ -447,7 +444,9 @@ def blocks_frame(parts: list[dict[str, np.ndarray]]) -> pd.DataFrame:
     parts = [p for p in parts if p is not None]
     if not parts:
         return pd.DataFrame(columns=BLOCK_COLUMNS)
-    return pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS})
+    return check_table(
+        pd.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in BLOCK_COLUMNS}), BLOCK_ESTIMATES
+    )
 
 
 def estimate_block_columns(
@@ -547,7 +546,7 @@ def estimate_block_columns(
         "periods": count,
         "differential_doppler_hz": differential_doppler,
         "differential_code_chips": differential_code,
-        "differential_code_m": differential_code * CHIP_M,
+        "differential_code_m": differential_code * CA_CHIP_M,
         "doppler_hz": differential_doppler + reference_doppler,  # Equation 4-12
         "reference_doppler_hz": reference_doppler,
         "cn0_dbhz": cn0,
@@ -612,31 +611,12 @@ def flag_cross_correlation(blocks: pd.DataFrame, config: BlockConfig) -> pd.Data
     return out
 
 
-BLOCK_COLUMNS = [
-    "prn",
-    "receiver_time_s",
-    "periods",
-    "differential_doppler_hz",
-    "differential_code_chips",
-    "differential_code_m",
-    "doppler_hz",
-    "reference_doppler_hz",
-    "cn0_dbhz",
-    "reference_cn0_dbhz",
-    "detected",
-    "detection_statistic",
-    "threshold",
-    "rover_code_offset_chips",
-    "reference_code_offset_chips",
-    "peak_on_edge",
-    "cross_correlation_prn",
-]
-"""Columns of `estimate_blocks`: per block, the differential Doppler f_rr (Hz) and code delay (chips, m), the
-rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both C/N0 (the
-rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
-correlators), the
-detection decision and statistic (peak energy over the noise floor) against its threshold, and the rover's
-and reference's code offsets from the replica (chips; the rover's pseudorange is the reference's plus the
+BLOCK_COLUMNS = list(BLOCK_ESTIMATES.names)
+"""Columns of `estimate_blocks` (`io.schema.BLOCK_ESTIMATES`): per block, the differential Doppler f_rr (Hz) and code
+delay (chips, m), the rover's absolute Doppler f_rov = f_rr + f_ref (Equation 4-12), the reference's Doppler, both
+C/N0 (the rover's from the coherent peak, the reference's from its mean prompt power, each against its own noise
+correlators), the detection decision and statistic (peak energy over the noise floor) against its threshold, and the
+rover's and reference's code offsets from the replica (chips; the rover's pseudorange is the reference's plus the
 rover offset); cross_correlation_prn is 0 or the satellite whose C/A cross-correlation may bias the block
 (`flag_cross_correlation`)."""
 

@@ -27,7 +27,8 @@ import math
 import numpy as np
 import pandas as pd
 
-from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.gnss.constants import CA_CODE_PERIOD_S, CA_CODE_PERIODS_PER_BIT, SPEED_OF_LIGHT_MPS
+from indoorgnss.io.schema import OBSERVATIONS, check_table
 from indoorgnss.receiver.navigation import Subframe, find_subframes
 from indoorgnss.receiver.tracking import STATE_PLL
 
@@ -38,13 +39,13 @@ INITIAL_FLIGHT_TIME_S = 0.068
 def channel_bits(frame: pd.DataFrame) -> tuple[np.ndarray, int, int]:
     """The signed data bits of a channel's bit-synchronized 20-ms integrations (0 where a bit is
     missing), the bit-edge residue r (ms_index mod 20) and the key of the first bit."""
-    synced = frame[frame["bit_sync"] & (frame["integration_ms"] == 20)]
+    synced = frame[frame["bit_sync"] & (frame["integration_ms"] == CA_CODE_PERIODS_PER_BIT)]
     if synced.empty:
         return np.zeros(0), 0, 0
     ms_index = synced["ms_index"].to_numpy().astype(np.int64)
-    residue = int(ms_index[0] % 20)
-    synced = synced[(ms_index % 20) == residue]
-    keys = (synced["ms_index"].to_numpy().astype(np.int64) - residue) // 20
+    residue = int(ms_index[0] % CA_CODE_PERIODS_PER_BIT)
+    synced = synced[(ms_index % CA_CODE_PERIODS_PER_BIT) == residue]
+    keys = (synced["ms_index"].to_numpy().astype(np.int64) - residue) // CA_CODE_PERIODS_PER_BIT
     bits = np.zeros(int(keys.max() - keys.min() + 1))
     bits[keys - keys.min()] = np.sign(synced["prompt_i"].to_numpy())
     return bits, residue, int(keys.min())
@@ -58,9 +59,9 @@ def transmit_times(frame: pd.DataFrame) -> tuple[pd.DataFrame, Subframe | None]:
     if not subframes:
         return pd.DataFrame(columns=["time_s", "transmit_tow_s"]), None
     sync = subframes[0]
-    first_period = sync.first_bit * 20 + residue
+    first_period = sync.first_bit * CA_CODE_PERIODS_PER_BIT + residue
     end_period = frame["ms_index"].to_numpy().astype(np.int64) + frame["integration_ms"].to_numpy().astype(np.int64)
-    transmit = sync.transmit_tow_s + (end_period - first_period) * 1e-3
+    transmit = sync.transmit_tow_s + (end_period - first_period) * CA_CODE_PERIOD_S
     # Before the channel's first bit-synchronized integration the code-period count is still the same
     # (the channel counts periods from its start), so every record can be timed.
     return pd.DataFrame({"time_s": frame["time_s"].to_numpy(), "transmit_tow_s": transmit}), sync
@@ -85,9 +86,7 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
     timed = {prn: (t, tracks[prn]) for prn, (t, sync) in synchronized.items() if sync is not None}
     epochs = observation_epochs({prn: t for prn, (t, _) in timed.items()}, rate_hz)
     if not timed or epochs.size == 0:
-        return pd.DataFrame(
-            columns=["gps_week", "tow_s", "prn", "pseudorange_m", "doppler_hz", "carrier_cycles", "cn0_dbhz", "lock"]
-        )
+        return pd.DataFrame(columns=list(OBSERVATIONS.required_names))
     # The receiver clock: the first epoch's latest transmit time plus the nominal flight time.
     latest = max(
         np.interp(epochs[0], t["time_s"], t["transmit_tow_s"])
@@ -127,4 +126,5 @@ def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float =
                 }
             )
         )
-    return pd.concat(rows, ignore_index=True).sort_values(["tow_s", "prn"], kind="stable").reset_index(drop=True)
+    table = pd.concat(rows, ignore_index=True).sort_values(["tow_s", "prn"], kind="stable").reset_index(drop=True)
+    return check_table(table, OBSERVATIONS)
