@@ -26,79 +26,17 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError, InputFileError
-
-ENCODINGS = ("TC", "TCA", "OB", "OBA", "SM", "SMA", "FP")
-
-
-@dataclass(frozen=True)
-class SampleFormat:
-    """Where one stream's samples sit in a recording's repeating chunks (the Rust ``SampleLayout``).
-
-    A chunk is ``chunk_bytes`` bytes in words of ``word_bytes`` (assembled little- or big-endian); its
-    bit string is the words in order, most significant bit first. Sample ``i`` takes
-    ``quantization_bits`` (twice for I then Q when ``is_complex``) at ``bit_offset + i * bits_per_sample``,
-    or counted from the last field when ``reversed``. ``encoding`` turns each component into a number.
-    """
-
-    name: str
-    chunk_bytes: int
-    word_bytes: int
-    little_endian: bool
-    samples_per_chunk: int
-    bit_offset: int
-    quantization_bits: int
-    is_complex: bool
-    encoding: str
-    reversed: bool = False
-
-    @property
-    def bits_per_sample(self) -> int:
-        return self.quantization_bits * (2 if self.is_complex else 1)
-
-    @classmethod
-    def from_name(cls, name: str) -> SampleFormat:
-        key = str(name).strip().lower().replace("_", "-")
-        if key not in SAMPLE_FORMATS:
-            raise ConfigurationError(f"unknown sample format {name!r}: expected one of {', '.join(SAMPLE_FORMATS)}")
-        return SAMPLE_FORMATS[key]
-
-    def decode(self, raw: np.ndarray, conjugate: bool = False) -> np.ndarray:
-        """Decode raw bytes (a whole number of chunks) into complex64 samples."""
-        from indoorgnss import _core
-
-        raw = np.ascontiguousarray(raw, dtype=np.uint8).reshape(-1)
-        return _core.decode_samples(
-            raw,
-            self.chunk_bytes,
-            self.word_bytes,
-            self.little_endian,
-            self.samples_per_chunk,
-            self.bit_offset,
-            self.quantization_bits,
-            self.is_complex,
-            self.encoding,
-            bool(conjugate),
-            self.reversed,
-        )
+from indoorgnss.io import ion_metadata as ion
+from indoorgnss.io.sample_format import SAMPLE_FORMATS, SampleFormat
+from indoorgnss.io.sources import SampleSource
 
 
-SAMPLE_FORMATS: dict[str, SampleFormat] = {
-    "int8": SampleFormat("int8", 1, 1, True, 1, 0, 8, False, "TC"),
-    "int8-iq": SampleFormat("int8-iq", 2, 1, True, 1, 0, 8, True, "TC"),
-    "int16-iq": SampleFormat("int16-iq", 4, 2, True, 1, 0, 16, True, "TC"),
-    "float32-iq": SampleFormat("float32-iq", 8, 4, True, 1, 0, 32, True, "FP"),
-    "2bit": SampleFormat("2bit", 1, 1, True, 4, 0, 2, False, "TCA"),
-    "1bit": SampleFormat("1bit", 1, 1, True, 8, 0, 1, False, "TCA"),
-}
-
-
-class IfSource:
+class IfSource(SampleSource):
     """One stream of an IF recording, read by time through a memory map. Use ``open_if`` to make one.
 
     Attributes: ``path``, ``fs_hz``, ``if_hz``, ``center_frequency_hz`` (None where unknown),
@@ -150,10 +88,6 @@ class IfSource:
     @property
     def is_complex(self) -> bool:
         return self.sample_format.is_complex
-
-    @property
-    def duration_s(self) -> float:
-        return self.sample_count / self.fs_hz
 
     def __repr__(self) -> str:
         stream = f" stream {self.stream_id!r}" if self.stream_id else ""
@@ -322,8 +256,6 @@ def open_if(
     picks a stream by id (needed where the file or metadata has several); ``fs_hz``/``if_hz`` given
     as well override the metadata's. ``conjugate`` returns I − jQ.
     """
-    from indoorgnss.io import ion_metadata as ion
-
     _check_rate("fs_hz", fs_hz, True)
     _check_rate("if_hz", if_hz, False)
     path = Path(path)
@@ -331,65 +263,64 @@ def open_if(
         metadata, data_path = path, None
     else:
         data_path = path
-
     if metadata is None:
-        if stream is not None:
-            raise ConfigurationError(
-                f"stream {stream!r} was given without ION metadata: streams are named "
-                "by a .sdrx/.smfx file (metadata=...)"
-            )
-        if data_path is not None:
-            _check_data_file(data_path)
-        if sample_format is None:
-            beside = ion.find_metadata_beside(data_path)
-            hint = f"; metadata beside it: {', '.join(p.name for p in beside)} (metadata=...)" if beside else ""
-            raise ConfigurationError(
-                f"{data_path}: give the sample format (one of {', '.join(SAMPLE_FORMATS)}) and fs_hz, or an "
-                f"ION metadata file{hint}"
-            )
-        fmt = sample_format if isinstance(sample_format, SampleFormat) else SampleFormat.from_name(sample_format)
-        if fs_hz is None:
-            raise ConfigurationError(f"{data_path}: give the sampling rate fs_hz (or an ION metadata file)")
-        if if_hz is None:
-            if not fmt.is_complex:
-                raise ConfigurationError(
-                    f"{data_path}: real samples ({fmt.name}) need the intermediate frequency if_hz"
-                )
-            if_hz = 0.0
-        return IfSource(data_path, fmt, fs_hz, if_hz, center_frequency_hz, conjugate)
-
+        return _open_named_format(data_path, fs_hz, if_hz, sample_format, conjugate, stream, center_frequency_hz)
     if sample_format is not None:
         raise ConfigurationError(
             "give either sample_format or ION metadata, not both: the metadata defines the sample layout"
         )
+    return _open_ion_stream(metadata, data_path, fs_hz, if_hz, conjugate, stream, center_frequency_hz)
+
+
+def _open_named_format(
+    data_path: Path,
+    fs_hz: float | None,
+    if_hz: float | None,
+    sample_format: str | SampleFormat | None,
+    conjugate: bool,
+    stream: str | None,
+    center_frequency_hz: float | None,
+) -> IfSource:
+    """`open_if` without metadata: the caller gives the format, the sampling rate and (for real samples)
+    the IF."""
+    if stream is not None:
+        raise ConfigurationError(
+            f"stream {stream!r} was given without ION metadata: streams are named by a .sdrx/.smfx file (metadata=...)"
+        )
+    if data_path is not None:
+        _check_data_file(data_path)
+    if sample_format is None:
+        beside = ion.find_metadata_beside(data_path)
+        hint = f"; metadata beside it: {', '.join(p.name for p in beside)} (metadata=...)" if beside else ""
+        raise ConfigurationError(
+            f"{data_path}: give the sample format (one of {', '.join(SAMPLE_FORMATS)}) and fs_hz, or an "
+            f"ION metadata file{hint}"
+        )
+    fmt = sample_format if isinstance(sample_format, SampleFormat) else SampleFormat.from_name(sample_format)
+    if fs_hz is None:
+        raise ConfigurationError(f"{data_path}: give the sampling rate fs_hz (or an ION metadata file)")
+    if if_hz is None:
+        if not fmt.is_complex:
+            raise ConfigurationError(f"{data_path}: real samples ({fmt.name}) need the intermediate frequency if_hz")
+        if_hz = 0.0
+    return IfSource(data_path, fmt, fs_hz, if_hz, center_frequency_hz, conjugate)
+
+
+def _open_ion_stream(
+    metadata: str | os.PathLike,
+    data_path: Path | None,
+    fs_hz: float | None,
+    if_hz: float | None,
+    conjugate: bool,
+    stream: str | None,
+    center_frequency_hz: float | None,
+) -> IfSource:
+    """`open_if` with ION metadata: the stream chosen (`_choose_stream`), its layout resolved, its data
+    file found and checked against the layout; rates and centre frequency given override the metadata's."""
     md = ion.read_ion_metadata(metadata)
     if data_path is not None:
         _check_data_file(data_path)
-        in_file = md.streams_of_file(data_path)
-        if stream is None:
-            if len(in_file) != 1:
-                raise ConfigurationError(
-                    f"{data_path}: the metadata {md.path.name} has {len(in_file)} streams in this file; choose one "
-                    f"with stream= ({', '.join(repr(s) for s in in_file)})"
-                )
-            stream = in_file[0]
-        elif stream not in in_file:
-            md.lane_of_stream(stream)  # the error listing the ids, where the stream does not exist at all
-            raise InputFileError(
-                f"{data_path}: stream {stream!r} of {md.path.name} is not in this file, whose lane holds "
-                f"{', '.join(repr(s) for s in in_file)}"
-            )
-    elif stream is None:
-        ids = md.stream_ids()
-        with_file = [s for s in ids if (f := md.file_of_lane(md.lane_of_stream(s).id)) is not None and f.exists()]
-        if len(ids) == 1:
-            stream = ids[0]
-        elif len(with_file) == 1:
-            stream = with_file[0]
-        else:
-            raise ConfigurationError(
-                f"{md.path}: choose a stream with stream= (streams: {', '.join(repr(s) for s in ids)})"
-            )
+    stream = _choose_stream(md, data_path, stream)
     resolved = md.resolve(stream)
     if data_path is None:
         if resolved.data_file is None:
@@ -399,7 +330,7 @@ def open_if(
         data_path = resolved.data_file
         _check_data_file(data_path)
     chunk_count = resolved.check_file_size(data_path, data_path.stat().st_size)
-    src = IfSource(
+    return IfSource(
         data_path,
         resolved.sample_format,
         fs_hz if fs_hz is not None else resolved.fs_hz,
@@ -413,4 +344,33 @@ def open_if(
         metadata_path=md.path,
         chunk_count=chunk_count,
     )
-    return src
+
+
+def _choose_stream(md: ion.IonMetadata, data_path: Path | None, stream: str | None) -> str:
+    """The stream to open: `stream`, checked to be in the data file where one is given; else the data
+    file's only stream; else the metadata's only stream, or its only stream whose data file exists."""
+    if data_path is not None:
+        in_file = md.streams_of_file(data_path)
+        if stream is None:
+            if len(in_file) != 1:
+                raise ConfigurationError(
+                    f"{data_path}: the metadata {md.path.name} has {len(in_file)} streams in this file; choose one "
+                    f"with stream= ({', '.join(repr(s) for s in in_file)})"
+                )
+            return in_file[0]
+        if stream not in in_file:
+            md.lane_of_stream(stream)  # the error listing the ids, where the stream does not exist at all
+            raise InputFileError(
+                f"{data_path}: stream {stream!r} of {md.path.name} is not in this file, whose lane holds "
+                f"{', '.join(repr(s) for s in in_file)}"
+            )
+        return stream
+    if stream is not None:
+        return stream
+    ids = md.stream_ids()
+    with_file = [s for s in ids if (f := md.file_of_lane(md.lane_of_stream(s).id)) is not None and f.exists()]
+    if len(ids) == 1:
+        return ids[0]
+    if len(with_file) == 1:
+        return with_file[0]
+    raise ConfigurationError(f"{md.path}: choose a stream with stream= (streams: {', '.join(repr(s) for s in ids)})")

@@ -12,7 +12,7 @@ MHz, GHz). ``<file>`` elements map data files (``<url>``, relative to the metada
 
 ``read_ion_metadata`` parses a file with the standard library into the dataclasses below, and
 ``IonMetadata.resolve(stream_id)`` turns one stream into an ``IonStreamLayout``: the decoder's
-layout (``indoorgnss.io.ifdata.SampleFormat``), sampling rate, IF and data file. The bit conventions
+layout (``indoorgnss.io.sample_format.SampleFormat``), sampling rate, IF and data file. The bit conventions
 follow the standard's reference converter: bits are counted from the most significant bit of the
 first word; ``shift="Right"`` puts a stream's first sample in its last (least significant) field;
 ``alignment="Right"`` right-aligns samples in a field wider than they need; ``padding="Head"`` puts a
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from indoorgnss.errors import InputFileError
-from indoorgnss.io.ifdata import SampleFormat
+from indoorgnss.io.sample_format import ENCODINGS, SampleFormat
 
 METADATA_SUFFIXES = (".sdrx", ".smfx", ".xml")
 
@@ -223,98 +223,9 @@ class IonMetadata:
         """The decoder layout, rates and file of one stream (see the module documentation)."""
         lane = self.lane_of_stream(stream_id)
         where = f"{self.path}: stream {stream_id!r} (lane {lane.id!r})"
-        if len(lane.blocks) != 1:
-            raise InputFileError(f"{where}: lanes of {len(lane.blocks)} blocks are not supported (one block only)")
-        block = lane.blocks[0]
-        if len(block.chunks) != 1:
-            raise InputFileError(f"{where}: blocks of {len(block.chunks)} chunks are not supported (one chunk only)")
-        if block.cycles > 0 and (block.size_header or block.size_footer):
-            raise InputFileError(
-                f"{where}: blocks that repeat ({block.cycles} cycles) with a header or footer "
-                "inside the data are not supported"
-            )
-        chunk = block.chunks[0]
-        if len(chunk.lumps) != 1:
-            raise InputFileError(f"{where}: chunks of {len(chunk.lumps)} lumps are not supported (one lump only)")
-        lump = chunk.lumps[0]
+        block, chunk, lump = _single_lump(lane, where)
         stream = next(s for s in lump.streams if s.id == stream_id)
-
-        fmt = stream.format.upper()
-        if fmt not in _FORMATS:
-            raise InputFileError(
-                f"{where}: sample format {stream.format!r} is not supported "
-                "(supported: IF, IFn, IQ, IQn, InQ, InQn; Q-first formats are not)"
-            )
-        is_complex, negate_q, negate_i = _FORMATS[fmt]
-        q = stream.quantization
-        bps = q * (2 if is_complex else 1)
-        chunk_bits = chunk.bytes * 8
-        if chunk.bytes == 0:
-            raise InputFileError(f"{where}: a chunk of {chunk.size_word}-byte words x {chunk.count_words} has no bytes")
-        sample_bits = stream.rate_factor * bps
-        if sample_bits > stream.packed_bits:
-            raise InputFileError(
-                f"{where}: {stream.rate_factor} samples of {bps} bits need {sample_bits} bits, more than the "
-                f"packedbits {stream.packed_bits}"
-            )
-        lump_bits = lump.bits
-        if lump_bits == 0 or lump_bits > chunk_bits:
-            raise InputFileError(f"{where}: the lump's {lump_bits} packed bits do not fit the {chunk_bits}-bit chunk")
-        repeats = chunk_bits // lump_bits
-        unused = chunk_bits - repeats * lump_bits
-        head = unused if chunk.padding.lower() == "head" else 0
-        stream_start = sum(s.packed_bits for s in lump.streams[: lump.streams.index(stream)])
-        align = stream.packed_bits - sample_bits if stream.alignment.lower() == "right" else 0
-        reversed_ = stream.shift.lower() == "right"
-        samples_per_chunk = stream.rate_factor
-        if repeats > 1:
-            lump_reversed = lump.shift.lower() == "right"
-            contiguous = len(lump.streams) == 1 and stream.packed_bits == sample_bits
-            if not contiguous or (stream.rate_factor > 1 and lump_reversed != reversed_):
-                raise InputFileError(
-                    f"{where}: {repeats} lumps a chunk interleaving streams (or with padding, or with lump and "
-                    "stream shifts that differ) are not supported"
-                )
-            samples_per_chunk = stream.rate_factor * repeats
-            reversed_ = lump_reversed if stream.rate_factor == 1 else reversed_
-
-        word_bytes, little = chunk.size_word, chunk.endian.lower() != "big"
-        if chunk.wordshift.lower() == "right" and chunk.count_words > 1:
-            # reversed words: for little-endian words the chunk is one little-endian integer
-            if chunk.size_word > 1 and not little:
-                raise InputFileError(
-                    f"{where}: wordshift Right with big-endian words of {chunk.size_word} bytes is not supported"
-                )
-            if chunk.bytes > 8:
-                raise InputFileError(
-                    f"{where}: wordshift Right on chunks of more than 8 bytes ({chunk.bytes}) is not supported"
-                )
-            word_bytes, little = chunk.bytes, True
-        if word_bytes > 8:
-            raise InputFileError(f"{where}: words of {word_bytes} bytes are not supported (at most 8)")
-        encoding = stream.encoding.upper()
-        if encoding not in ("TC", "TCA", "OB", "OBA", "SM", "SMA", "FP"):
-            raise InputFileError(
-                f"{where}: encoding {stream.encoding!r} is not supported (supported: TC, TCA, OB, OBA, SM, SMA, FP)"
-            )
-        if encoding == "FP" and q != 32:
-            raise InputFileError(f"{where}: FP encoding with quantization {q} is not supported (IEEE float32 only)")
-        if not 1 <= q <= 32:
-            raise InputFileError(f"{where}: quantization {q} is not supported (1 to 32 bits)")
-
-        sample_format = SampleFormat(
-            name=f"ion:{stream_id}",
-            chunk_bytes=chunk.bytes,
-            word_bytes=word_bytes,
-            little_endian=little,
-            samples_per_chunk=samples_per_chunk,
-            bit_offset=head + stream_start + align,
-            quantization_bits=q,
-            is_complex=is_complex,
-            encoding=encoding,
-            reversed=reversed_,
-        )
-
+        sample_format, conjugate, negate = _stream_sample_format(stream, lump, chunk, where)
         system = self.systems.get(lane.system_id)
         if system is None:
             raise InputFileError(
@@ -337,9 +248,127 @@ class IonMetadata:
             data_file=self.file_of_lane(lane.id),
             header_bytes=block.size_header if block.cycles == 0 else 0,
             footer_bytes=block.size_footer if block.cycles == 0 else 0,
-            conjugate=negate_q != negate_i,
-            negate=negate_i,
+            conjugate=conjugate,
+            negate=negate,
         )
+
+
+# ---------------------------------------------------------------------------------------------- layout
+
+
+def _single_lump(lane: IonLane, where: str) -> tuple[IonBlock, IonChunk, IonLump]:
+    """The lane's block, chunk and lump: the layouts supported have one of each (a block may repeat when it
+    has no header or footer inside the data)."""
+    if len(lane.blocks) != 1:
+        raise InputFileError(f"{where}: lanes of {len(lane.blocks)} blocks are not supported (one block only)")
+    block = lane.blocks[0]
+    if len(block.chunks) != 1:
+        raise InputFileError(f"{where}: blocks of {len(block.chunks)} chunks are not supported (one chunk only)")
+    if block.cycles > 0 and (block.size_header or block.size_footer):
+        raise InputFileError(
+            f"{where}: blocks that repeat ({block.cycles} cycles) with a header or footer "
+            "inside the data are not supported"
+        )
+    chunk = block.chunks[0]
+    if len(chunk.lumps) != 1:
+        raise InputFileError(f"{where}: chunks of {len(chunk.lumps)} lumps are not supported (one lump only)")
+    return block, chunk, chunk.lumps[0]
+
+
+def _stream_sample_format(
+    stream: IonStream, lump: IonLump, chunk: IonChunk, where: str
+) -> tuple[SampleFormat, bool, bool]:
+    """The decoder layout of `stream` in its chunk, and whether the samples are conjugated and negated
+    (see the module documentation for the bit conventions)."""
+    fmt = stream.format.upper()
+    if fmt not in _FORMATS:
+        raise InputFileError(
+            f"{where}: sample format {stream.format!r} is not supported "
+            "(supported: IF, IFn, IQ, IQn, InQ, InQn; Q-first formats are not)"
+        )
+    is_complex, negate_q, negate_i = _FORMATS[fmt]
+    q = stream.quantization
+    bps = q * (2 if is_complex else 1)
+    bit_offset, samples_per_chunk, reversed_ = _stream_position(stream, lump, chunk, bps, where)
+    word_bytes, little = _word_order(chunk, where)
+    encoding = stream.encoding.upper()
+    if encoding not in ENCODINGS:
+        raise InputFileError(
+            f"{where}: encoding {stream.encoding!r} is not supported (supported: {', '.join(ENCODINGS)})"
+        )
+    if encoding == "FP" and q != 32:
+        raise InputFileError(f"{where}: FP encoding with quantization {q} is not supported (IEEE float32 only)")
+    if not 1 <= q <= 32:
+        raise InputFileError(f"{where}: quantization {q} is not supported (1 to 32 bits)")
+    sample_format = SampleFormat(
+        name=f"ion:{stream.id}",
+        chunk_bytes=chunk.bytes,
+        word_bytes=word_bytes,
+        little_endian=little,
+        samples_per_chunk=samples_per_chunk,
+        bit_offset=bit_offset,
+        quantization_bits=q,
+        is_complex=is_complex,
+        encoding=encoding,
+        reversed=reversed_,
+    )
+    return sample_format, negate_q != negate_i, negate_i
+
+
+def _stream_position(
+    stream: IonStream, lump: IonLump, chunk: IonChunk, bits_per_sample: int, where: str
+) -> tuple[int, int, bool]:
+    """Where the stream's samples sit in a chunk: the bit offset of its first sample, its samples a chunk
+    (the lump repeated as often as it fits) and whether they are counted from the last field."""
+    chunk_bits = chunk.bytes * 8
+    if chunk.bytes == 0:
+        raise InputFileError(f"{where}: a chunk of {chunk.size_word}-byte words x {chunk.count_words} has no bytes")
+    sample_bits = stream.rate_factor * bits_per_sample
+    if sample_bits > stream.packed_bits:
+        raise InputFileError(
+            f"{where}: {stream.rate_factor} samples of {bits_per_sample} bits need {sample_bits} bits, more than "
+            f"the packedbits {stream.packed_bits}"
+        )
+    lump_bits = lump.bits
+    if lump_bits == 0 or lump_bits > chunk_bits:
+        raise InputFileError(f"{where}: the lump's {lump_bits} packed bits do not fit the {chunk_bits}-bit chunk")
+    repeats = chunk_bits // lump_bits
+    unused = chunk_bits - repeats * lump_bits
+    head = unused if chunk.padding.lower() == "head" else 0
+    stream_start = sum(s.packed_bits for s in lump.streams[: lump.streams.index(stream)])
+    align = stream.packed_bits - sample_bits if stream.alignment.lower() == "right" else 0
+    reversed_ = stream.shift.lower() == "right"
+    samples_per_chunk = stream.rate_factor
+    if repeats > 1:
+        lump_reversed = lump.shift.lower() == "right"
+        contiguous = len(lump.streams) == 1 and stream.packed_bits == sample_bits
+        if not contiguous or (stream.rate_factor > 1 and lump_reversed != reversed_):
+            raise InputFileError(
+                f"{where}: {repeats} lumps a chunk interleaving streams (or with padding, or with lump and "
+                "stream shifts that differ) are not supported"
+            )
+        samples_per_chunk = stream.rate_factor * repeats
+        reversed_ = lump_reversed if stream.rate_factor == 1 else reversed_
+    return head + stream_start + align, samples_per_chunk, reversed_
+
+
+def _word_order(chunk: IonChunk, where: str) -> tuple[int, bool]:
+    """The decoder's word size in bytes and byte order: the chunk's, or, where ``wordshift="Right"``
+    reverses its little-endian words, the whole chunk as one little-endian word."""
+    word_bytes, little = chunk.size_word, chunk.endian.lower() != "big"
+    if chunk.wordshift.lower() == "right" and chunk.count_words > 1:
+        if chunk.size_word > 1 and not little:
+            raise InputFileError(
+                f"{where}: wordshift Right with big-endian words of {chunk.size_word} bytes is not supported"
+            )
+        if chunk.bytes > 8:
+            raise InputFileError(
+                f"{where}: wordshift Right on chunks of more than 8 bytes ({chunk.bytes}) is not supported"
+            )
+        word_bytes, little = chunk.bytes, True
+    if word_bytes > 8:
+        raise InputFileError(f"{where}: words of {word_bytes} bytes are not supported (at most 8)")
+    return word_bytes, little
 
 
 # ---------------------------------------------------------------------------------------------- parsing
