@@ -3,7 +3,7 @@
 Synthesizes 10 ms of a 5 MHz complex signal (IF 0.42 MHz) with 8 satellites at 40 to 47 dB-Hz, then times
 the cold search of PRNs 1 to 32 over ±10 kHz (500-Hz bins) and every code delay, 1 ms coherent × 10
 non-coherent, with the Rust core on one thread and on every core and with the numpy reference
-(indoorgnss.receiver.acquisition_reference), best of 3 repetitions each, all in this process. Checks that
+(tests/oracles/acquisition_reference.py), best of 3 repetitions each, all in this process. Checks that
 the three detect the same PRNs, then prints a Markdown table: implementation, seconds, speed-up versus
 numpy.
 
@@ -17,12 +17,15 @@ import dataclasses
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from indoorgnss.receiver import acquisition_reference
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
-from indoorgnss.sim.test_signal import TestSignalConfig, random_satellites, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSignalConfig, random_satellites, synthesize_tone_signal
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from oracles import acquisition_reference  # noqa: E402  (the test oracle, not part of the package)
 
 FS_HZ = 5e6
 IF_HZ = 0.42e6
@@ -48,12 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     prns = list(range(1, 9 if args.quick else 33))
     repetitions = 1 if args.quick else 3
 
-    config = TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=SEED)
+    config = ToneSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=SEED)
     satellites = [
         dataclasses.replace(s, cn0_dbhz=40.0 + i)
         for i, s in enumerate(random_satellites(SATELLITES, 40.0, SEED, doppler_halfwidth_hz=9000.0))
     ]
-    samples = synthesize_test_signal(satellites, config, DURATION_S)
+    samples = synthesize_tone_signal(satellites, config, DURATION_S)
     settings = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=10_000.0)
 
     runs = {

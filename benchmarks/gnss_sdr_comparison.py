@@ -6,7 +6,7 @@ error against the truth and the processing time of both receivers, from the same
 The simulator's open-sky-static preset (reference antenna: 5 MHz complex int16, IF 0.42 MHz, 8
 satellites at 12-83 deg elevation, 40-53 dB-Hz) is received by
 
-- indoorgnss (`receiver.pipeline.run_receiver`, default settings: acquisition, tracking, navigation
+- indoorgnss (`runs.receiver.run_receiver`, default settings: acquisition, tracking, navigation
   message, observables, least squares at 10 Hz, identical weighting), with the ephemerides it decodes
   from the signal and again with the simulator's RINEX navigation file; each run's observations are also
   solved with elevation weighting, RTKLIB's kind of model (a row with accuracy only);
@@ -59,7 +59,7 @@ from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.positioning.epochs import solve_table
 from indoorgnss.positioning.weighting import WeightingConfig
 from indoorgnss.positioning.wls import SolverConfig
-from indoorgnss.receiver.pipeline import run_receiver
+from indoorgnss.runs.receiver import run_receiver
 from indoorgnss.sim.presets import preset
 from indoorgnss.sim.scenario import with_overrides
 from indoorgnss.sim.simulate import SimulationResult, simulate

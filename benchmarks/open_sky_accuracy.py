@@ -16,7 +16,7 @@ the pseudoranges and the positions deliver against the simulator's truth, next t
     with 20-ms integrations, is compared with thesis Equation 3-5, with B_d from Equation 3-6 computed for
     our discrete loop (`_core.pll_doppler_bandwidth`, the same functions as the tracking test). Also: how many
     channels reach the PLL state when tracked from a search at the test C/N0 itself (pull-in without the lock).
-(b) Pseudorange errors of the standard receiver (`receiver.pipeline.run_receiver`, cold acquisition) on
+(b) Pseudorange errors of the standard receiver (`runs.receiver.run_receiver`, cold acquisition) on
     open-sky-static with its elevation-dependent C/N0, against truth_observations.csv, after removing the
     per-epoch common part (the receiver clock), per satellite and pooled, next to the DLL thermal noise
     λc·sqrt(B_n·D/(2·C/N0)) with D the early-to-late spacing (the comparison of
@@ -42,11 +42,12 @@ from indoorgnss import _core
 from indoorgnss.gnss.constants import GPS_L1_HZ, SPEED_OF_LIGHT_MPS
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
+from indoorgnss.io.sources import SampleSource
 from indoorgnss.positioning.evaluate import enu_errors, evaluate
 from indoorgnss.positioning.wls import SolverConfig
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire_source
-from indoorgnss.receiver.pipeline import run_receiver
 from indoorgnss.receiver.tracking import STATE_PLL, TrackingConfig, track
+from indoorgnss.runs.receiver import run_receiver
 from indoorgnss.sim.presets import preset
 from indoorgnss.sim.scenario import scenario_from_dict
 from indoorgnss.sim.simulate import simulate
@@ -67,7 +68,7 @@ CONFIDENCE_Z = 1.96
 """95 % two-sided normal quantile for the confidence interval of a standard deviation."""
 
 
-class SteppedSource:
+class SteppedSource(SampleSource):
     """An IfSource-like reader that returns the samples of `before` up to sample `switch` and those of
     `after` from there on: two recordings of one scenario that differ only in C/N0 make a C/N0 step with
     continuous code, carrier and data bits. What `receiver.tracking.track` needs: fs_hz, if_hz,

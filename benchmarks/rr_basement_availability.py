@@ -43,7 +43,7 @@ from house_walk_availability import pll_at, rover_tracks  # noqa: E402  (the sta
 from indoorgnss.io.ifdata import open_if  # noqa: E402
 from indoorgnss.io.rinex_nav import read_rinex_nav  # noqa: E402
 from indoorgnss.receiver.block_processing import BlockConfig  # noqa: E402
-from indoorgnss.receiver.reference_rover import run_reference_rover  # noqa: E402
+from indoorgnss.runs.reference_rover import run_reference_rover  # noqa: E402
 from indoorgnss.sim.presets import preset  # noqa: E402
 from indoorgnss.sim.scenario import with_overrides  # noqa: E402
 from indoorgnss.sim.simulate import simulate  # noqa: E402

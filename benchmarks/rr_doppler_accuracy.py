@@ -10,14 +10,14 @@ the "line-of-sight" environment (no fading, no multipath) and the rover behind a
 losses, 0 to 32 dB, put the rover's satellites between ~7 and ~53 dB-Hz with no gap wider than ~3 dB
 (the two groups of satellites, 39-40.5 and 48.6-52.7 dB-Hz, interleave).
 
-Processing. The standard receiver tracks the reference (`receiver.pipeline.run_receiver`, cold start,
+Processing. The standard receiver tracks the reference (`runs.receiver.run_receiver`, cold start,
 with the scenario's RINEX navigation file); each tracked channel gives a replica
 (`block_processing.replica_from_tracking`), and both streams are correlated with it once
 (`correlate_streams`, which depends on the code comb only); `estimate_blocks` and
 `flag_cross_correlation` then run for every T_c of --tc on the same correlations, with non-overlapping
 blocks (rate_hz = 1/T_c: every block is independent) and the Table 5.2 grid otherwise (±10 Hz in 0.2 Hz,
 ±0.24 chips in 0.02 chips, false-alarm probability 1e-3, 5-ms sub-blocks). This is what
-`reference_rover.process_rover` does for one BlockConfig.
+`block_processing.process_rover` does for one BlockConfig.
 
 Truth. truth_observations.csv (10 Hz, interpolated linearly at each block's receiver time) gives per antenna
 and PRN the C/N0, the Doppler and the pseudorange: the true f_rr is the rover's Doppler minus the
@@ -96,9 +96,9 @@ from indoorgnss.receiver.block_processing import (
     estimate_blocks,
     flag_cross_correlation,
     replica_from_tracking,
+    shift_replica_if,
 )
-from indoorgnss.receiver.pipeline import run_receiver
-from indoorgnss.receiver.reference_rover import shift_replica_if
+from indoorgnss.runs.receiver import run_receiver
 from indoorgnss.sim.presets import preset
 from indoorgnss.sim.scenario import scenario_from_dict
 from indoorgnss.sim.simulate import simulate

@@ -45,11 +45,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from indoorgnss import _core  # noqa: E402
 from indoorgnss.io.ifdata import open_if  # noqa: E402
 from indoorgnss.io.rinex_nav import read_rinex_nav  # noqa: E402
+from indoorgnss.io.sources import SampleSource  # noqa: E402
 from indoorgnss.receiver import block_processing  # noqa: E402
-from indoorgnss.receiver.block_processing import BlockConfig, replica_from_tracking  # noqa: E402
-from indoorgnss.receiver.pipeline import run_receiver  # noqa: E402
-from indoorgnss.receiver.reference_rover import process_rover, run_reference_rover  # noqa: E402
+from indoorgnss.receiver.block_processing import BlockConfig, process_rover, replica_from_tracking  # noqa: E402
 from indoorgnss.receiver.tracking import track  # noqa: E402
+from indoorgnss.runs.receiver import run_receiver  # noqa: E402
+from indoorgnss.runs.reference_rover import run_reference_rover  # noqa: E402
 from indoorgnss.sim.presets import preset  # noqa: E402
 from indoorgnss.sim.simulate import simulate  # noqa: E402
 from tracking_speed import test_signal, time_tracking  # noqa: E402  (the baseline, as tracking_speed.py runs it)
@@ -100,7 +101,7 @@ class _Timed:
         return timed
 
 
-class _TimedSource:
+class _TimedSource(SampleSource):
     """An IfSource whose `read_samples` adds its time to a Span."""
 
     def __init__(self, source, span: Span):

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from indoorgnss.sim.paths import CHIPS_PER_BIT, PathTrack, amplitude_for_cn0, quantize, synthesize
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
 
 FS_HZ = 5e6
 IF_HZ = 0.42e6
@@ -92,15 +92,15 @@ def main(argv: list[str] | None = None) -> int:
                 )
 
     tone_satellites = [
-        TestSatellite(int(p), float(rng.uniform(-4000, 4000)), float(rng.uniform(0, 1023)), 45.0)
+        ToneSatellite(int(p), float(rng.uniform(-4000, 4000)), float(rng.uniform(0, 1023)), 45.0)
         for p in rng.choice(np.arange(1, 33), size=SATELLITES, replace=False)
     ]
 
     def tone() -> None:
         for stream_id in range(ANTENNAS):
-            config = TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, noise_sigma=1.0, seed=7 + stream_id)
+            config = ToneSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, noise_sigma=1.0, seed=7 + stream_id)
             for first in range(0, total, piece):
-                synthesize_test_signal(tone_satellites, config, min(piece, total - first) / FS_HZ, first_sample=first)
+                synthesize_tone_signal(tone_satellites, config, min(piece, total - first) / FS_HZ, first_sample=first)
 
     one_piece = synthesize(antennas[0], FS_HZ, IF_HZ, 1.0, 7, 0, 0, piece)
     runs = {

@@ -15,7 +15,7 @@ import time
 
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 from indoorgnss.receiver.tracking import new_channel
-from indoorgnss.sim.test_signal import TestSignalConfig, random_satellites, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSignalConfig, random_satellites, synthesize_tone_signal
 
 FS_HZ = 5e6
 IF_HZ = 0.42e6
@@ -24,7 +24,7 @@ IF_HZ = 0.42e6
 def test_signal(seconds: float):
     """The benchmark's signal (ten satellites at 45 dB-Hz, complex64 at FS_HZ) and its satellites."""
     satellites = random_satellites(10, 45.0, seed=2)
-    return synthesize_test_signal(satellites, TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=1), seconds), satellites
+    return synthesize_tone_signal(satellites, ToneSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=1), seconds), satellites
 
 
 def time_tracking(samples, satellites) -> tuple[float, list]:

@@ -9,15 +9,15 @@ import pytest
 from click.testing import CliRunner
 
 from indoorgnss.cli import main
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
 
-SATELLITES = [TestSatellite(6, 2100.0, 250.5, 46.0), TestSatellite(19, -3700.0, 901.2, 44.0)]
+SATELLITES = [ToneSatellite(6, 2100.0, 250.5, 46.0), ToneSatellite(19, -3700.0, 901.2, 44.0)]
 
 
 @pytest.fixture(scope="module")
 def int16_file(tmp_path_factory):
     """12 ms of 5 MHz int16 I/Q (little-endian) with two satellites, scaled to a realistic gain."""
-    samples = synthesize_test_signal(SATELLITES, TestSignalConfig(fs_hz=5e6, if_hz=0.0, seed=3), 0.012)
+    samples = synthesize_tone_signal(SATELLITES, ToneSignalConfig(fs_hz=5e6, if_hz=0.0, seed=3), 0.012)
     scaled = np.round(samples * 300.0)
     interleaved = np.empty(2 * samples.size, dtype="<i2")
     interleaved[0::2], interleaved[1::2] = scaled.real, scaled.imag

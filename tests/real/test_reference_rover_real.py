@@ -12,7 +12,7 @@ import pytest
 from conftest import shared_file
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.receiver.block_processing import BlockConfig
-from indoorgnss.receiver.reference_rover import run_reference_rover
+from indoorgnss.runs.reference_rover import run_reference_rover
 
 LISTED = {3, 32, 1, 23, 17, 19, 11, 31, 6, 22, 9}
 """The satellites the data README lists for both streams."""

@@ -7,7 +7,7 @@ import pytest
 
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, random_satellites, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, random_satellites, synthesize_tone_signal
 
 FS_HZ = 5e6
 IF_HZ = 0.42e6
@@ -24,8 +24,8 @@ def test_every_satellite_found_at_45_dbhz(coherent_ms, noncoherent):
     with probability below 2.4 %; the seed is fixed)."""
     satellites = random_satellites(8, 45.0, seed=11, doppler_halfwidth_hz=9000.0)
     settings = AcquisitionSettings(coherent_ms=coherent_ms, noncoherent=noncoherent)
-    config = TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=5)
-    samples = synthesize_test_signal(satellites, config, settings.duration_s + 1e-3)
+    config = ToneSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=5)
+    samples = synthesize_tone_signal(satellites, config, settings.duration_s + 1e-3)
     results = {r.prn: r for r in acquire(samples, FS_HZ, IF_HZ, range(1, 33), settings)}
     for sat in satellites:
         r = results[sat.prn]
@@ -41,8 +41,8 @@ def test_refinement_beats_the_grid():
     over 12 satellites at 48 dB-Hz the RMS code error is under 0.1 chip (a sample is 0.2 chip) and the
     RMS Doppler error under 60 Hz (a bin is 500 Hz; a uniform grid error would be 144 Hz RMS)."""
     satellites = random_satellites(12, 48.0, seed=3)
-    config = TestSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=8)
-    samples = synthesize_test_signal(satellites, config, 0.011)
+    config = ToneSignalConfig(fs_hz=FS_HZ, if_hz=IF_HZ, seed=8)
+    samples = synthesize_tone_signal(satellites, config, 0.011)
     results = {r.prn: r for r in acquire(samples, FS_HZ, IF_HZ, [s.prn for s in satellites])}
     code = np.array([chip_error(results[s.prn].code_phase_chips, s.code_phase_chips) for s in satellites])
     doppler = np.array([results[s.prn].doppler_hz - s.doppler_hz for s in satellites])
@@ -57,7 +57,7 @@ def test_cn0_estimate_tracks_the_applied_cn0():
     for cn0 in (35.0, 40.0, 45.0, 50.0):
         estimates = []
         for sat in random_satellites(6, cn0, seed=int(cn0)):
-            samples = synthesize_test_signal([sat], TestSignalConfig(seed=sat.prn), 0.011)
+            samples = synthesize_tone_signal([sat], ToneSignalConfig(seed=sat.prn), 0.011)
             estimates.append(acquire(samples, FS_HZ, IF_HZ, [sat.prn])[0].cn0_dbhz)
         assert abs(np.mean(estimates) - cn0) < 1.0, (cn0, np.round(estimates, 1))
 
@@ -66,8 +66,8 @@ def test_strong_signals_raise_each_others_floor():
     """Multiple-access interference: with five other satellites at 50 dB-Hz in the band, a satellite's
     acquisition C/N0 reads lower than alone (documented bias; tracking measures C/N0 properly)."""
     satellites = random_satellites(6, 50.0, seed=50)
-    together = synthesize_test_signal(satellites, TestSignalConfig(seed=1), 0.011)
-    alone = synthesize_test_signal(satellites[:1], TestSignalConfig(seed=1), 0.011)
+    together = synthesize_tone_signal(satellites, ToneSignalConfig(seed=1), 0.011)
+    alone = synthesize_tone_signal(satellites[:1], ToneSignalConfig(seed=1), 0.011)
     prn = satellites[0].prn
     assert acquire(together, FS_HZ, IF_HZ, [prn])[0].cn0_dbhz < acquire(alone, FS_HZ, IF_HZ, [prn])[0].cn0_dbhz - 0.5
 
@@ -75,9 +75,9 @@ def test_strong_signals_raise_each_others_floor():
 def test_assisted_window_finds_a_weak_signal_that_a_cold_search_misses():
     """At 30 dB-Hz a 10 ms x 10 cold search over ±10 kHz has more cells to beat; an assisted search of
     ±100 Hz and ±2 chips around the truth has a lower threshold and detects the signal."""
-    sat = TestSatellite(prn=17, doppler_hz=2345.0, code_phase_chips=612.4, cn0_dbhz=30.0, with_data=False)
+    sat = ToneSatellite(prn=17, doppler_hz=2345.0, code_phase_chips=612.4, cn0_dbhz=30.0, with_data=False)
     settings = AcquisitionSettings(coherent_ms=10, noncoherent=10)
-    samples = synthesize_test_signal([sat], TestSignalConfig(seed=2), settings.duration_s + 1e-3)
+    samples = synthesize_tone_signal([sat], ToneSignalConfig(seed=2), settings.duration_s + 1e-3)
     window = AssistWindow(
         17, doppler_hz=2300.0, doppler_halfwidth_hz=100.0, code_phase_chips=611.0, code_halfwidth_chips=2.0
     )
@@ -91,8 +91,8 @@ def test_assisted_window_finds_a_weak_signal_that_a_cold_search_misses():
 
 
 def test_surface_is_kept_on_request():
-    sat = TestSatellite(prn=4, doppler_hz=-1000.0, code_phase_chips=10.0, cn0_dbhz=45.0)
-    samples = synthesize_test_signal([sat], TestSignalConfig(), 0.011)
+    sat = ToneSatellite(prn=4, doppler_hz=-1000.0, code_phase_chips=10.0, cn0_dbhz=45.0)
+    samples = synthesize_tone_signal([sat], ToneSignalConfig(), 0.011)
     r = acquire(samples, FS_HZ, IF_HZ, [4], keep_surface=True)[0]
     assert r.surface.shape == (41, 5000)
     bin_index, lag = np.unravel_index(np.argmax(r.surface), r.surface.shape)
@@ -115,10 +115,10 @@ def test_user_errors_are_specific():
 def test_cross_correlation_of_a_strong_satellite_is_rejected():
     """A 52 dB-Hz satellite searched for 10 ms x 2 raises false peaks for other PRNs at whole-kHz Doppler
     offsets; the check rejects those peaks and names the strong PRN, and keeps a true weak satellite."""
-    strong = TestSatellite(prn=23, doppler_hz=205.0, code_phase_chips=678.1, cn0_dbhz=52.0, with_data=False)
-    weak = TestSatellite(prn=9, doppler_hz=-3456.0, code_phase_chips=100.0, cn0_dbhz=38.0, with_data=False)
+    strong = ToneSatellite(prn=23, doppler_hz=205.0, code_phase_chips=678.1, cn0_dbhz=52.0, with_data=False)
+    weak = ToneSatellite(prn=9, doppler_hz=-3456.0, code_phase_chips=100.0, cn0_dbhz=38.0, with_data=False)
     settings = AcquisitionSettings(coherent_ms=10, noncoherent=2)
-    samples = synthesize_test_signal([strong, weak], TestSignalConfig(seed=4), settings.duration_s + 1e-3)
+    samples = synthesize_tone_signal([strong, weak], ToneSignalConfig(seed=4), settings.duration_s + 1e-3)
     results = {r.prn: r for r in acquire(samples, FS_HZ, IF_HZ, range(1, 33), settings)}
     rejected = [r for r in results.values() if r.cross_correlation_of is not None]
     assert rejected, "expected at least one cross-correlation peak at 52 dB-Hz and 10 ms"

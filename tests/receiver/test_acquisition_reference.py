@@ -1,4 +1,4 @@
-"""The Rust acquisition (receiver.acquisition) against the plain numpy reference (receiver.acquisition_reference).
+"""The Rust acquisition (receiver.acquisition) against the plain numpy reference (tests/oracles/acquisition_reference.py).
 
 Both run the same search on the same synthesized signals: several satellites, strong and weak ones near
 the detection threshold, PRNs that are absent; 1 ms × 10 and 5 ms × 4; cold and assisted windows, one
@@ -24,9 +24,9 @@ import numpy as np
 import pytest
 
 from indoorgnss import _core
-from indoorgnss.receiver import acquisition_reference as reference
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
+from oracles import acquisition_reference as reference
 
 SURFACE_RTOL = 1e-4  # of the peak
 RATIO_RTOL = 1e-5
@@ -35,27 +35,27 @@ THRESHOLD_RTOL = 1e-6
 
 
 def _case_1ms_x10():
-    config = TestSignalConfig(seed=2)
+    config = ToneSignalConfig(seed=2)
     satellites = [
-        TestSatellite(3, 2345.0, 100.3, 45.0, 1.0),
-        TestSatellite(7, -4100.0, 800.7, 37.0, 2.0),  # just above the threshold
-        TestSatellite(12, 700.0, 400.1, 35.0, 3.0),  # just below
-        TestSatellite(19, -1300.0, 3.2, 34.0, 4.0),
-        TestSatellite(25, 3800.0, 1020.5, 33.0, 5.0),
+        ToneSatellite(3, 2345.0, 100.3, 45.0, 1.0),
+        ToneSatellite(7, -4100.0, 800.7, 37.0, 2.0),  # just above the threshold
+        ToneSatellite(12, 700.0, 400.1, 35.0, 3.0),  # just below
+        ToneSatellite(19, -1300.0, 3.2, 34.0, 4.0),
+        ToneSatellite(25, 3800.0, 1020.5, 33.0, 5.0),
     ]
-    samples = synthesize_test_signal(satellites, config, 0.010)
+    samples = synthesize_tone_signal(satellites, config, 0.010)
     settings = AcquisitionSettings(coherent_ms=1, noncoherent=10, doppler_halfwidth_hz=5000.0)
     return samples, config, settings, dict(prns=[3, 7, 12, 19, 25, 30])
 
 
 def _case_5ms_x4():
-    config = TestSignalConfig(seed=3)
+    config = ToneSignalConfig(seed=3)
     satellites = [
-        TestSatellite(3, 9300.0, 100.3, 42.0, 1.0),  # large Doppler: the code-Doppler realignment acts
-        TestSatellite(7, -1250.0, 800.7, 33.0, 2.0),
-        TestSatellite(12, 700.0, 1022.6, 30.0, 3.0),  # near the threshold, at the end of the code epoch
+        ToneSatellite(3, 9300.0, 100.3, 42.0, 1.0),  # large Doppler: the code-Doppler realignment acts
+        ToneSatellite(7, -1250.0, 800.7, 33.0, 2.0),
+        ToneSatellite(12, 700.0, 1022.6, 30.0, 3.0),  # near the threshold, at the end of the code epoch
     ]
-    samples = synthesize_test_signal(satellites, config, 0.020)
+    samples = synthesize_tone_signal(satellites, config, 0.020)
     settings = AcquisitionSettings(coherent_ms=5, noncoherent=4, doppler_halfwidth_hz=2000.0)
     windows = [
         AssistWindow(3, 9300.0, 500.0),
@@ -67,13 +67,13 @@ def _case_5ms_x4():
 
 
 def _case_assisted():
-    config = TestSignalConfig(seed=4)
+    config = ToneSignalConfig(seed=4)
     satellites = [
-        TestSatellite(5, 1500.0, 1021.8, 36.0, 0.5),
-        TestSatellite(9, -2600.0, 512.25, 34.0, 1.5),
-        TestSatellite(14, 400.0, 200.0, 45.0, 2.5),
+        ToneSatellite(5, 1500.0, 1021.8, 36.0, 0.5),
+        ToneSatellite(9, -2600.0, 512.25, 34.0, 1.5),
+        ToneSatellite(14, 400.0, 200.0, 45.0, 2.5),
     ]
-    samples = synthesize_test_signal(satellites, config, 0.010)
+    samples = synthesize_tone_signal(satellites, config, 0.010)
     settings = AcquisitionSettings(coherent_ms=1, noncoherent=10)
     windows = [
         AssistWindow(5, 1400.0, 1000.0, code_phase_chips=1.0, code_halfwidth_chips=4.0),  # wraps past 0
@@ -86,18 +86,18 @@ def _case_assisted():
 
 def _case_inexact_rate():
     # 4092.1 samples per code period: no FFT-bin shifts in the core, block starts rounded.
-    config = TestSignalConfig(fs_hz=4.0921e6, if_hz=1.25e6, seed=5)
-    satellites = [TestSatellite(11, -3333.0, 321.4, 44.0, 0.3), TestSatellite(17, 1111.0, 77.7, 38.0, 0.9)]
-    samples = synthesize_test_signal(satellites, config, 0.011)
+    config = ToneSignalConfig(fs_hz=4.0921e6, if_hz=1.25e6, seed=5)
+    satellites = [ToneSatellite(11, -3333.0, 321.4, 44.0, 0.3), ToneSatellite(17, 1111.0, 77.7, 38.0, 0.9)]
+    samples = synthesize_tone_signal(satellites, config, 0.011)
     settings = AcquisitionSettings(coherent_ms=2, noncoherent=5, doppler_halfwidth_hz=4000.0)
     return samples, config, settings, dict(prns=[11, 17, 29])
 
 
 def _case_odd_step():
     # A 300-Hz step (bins at many residuals of the 1-kHz FFT bin), 3 ms x 3, a negative IF, 6.5 MHz.
-    config = TestSignalConfig(fs_hz=6.5e6, if_hz=-0.3e6, seed=6)
-    satellites = [TestSatellite(2, 1234.0, 600.6, 43.0, 1.1), TestSatellite(31, -777.0, 5.5, 36.0, 2.2)]
-    samples = synthesize_test_signal(satellites, config, 0.009)
+    config = ToneSignalConfig(fs_hz=6.5e6, if_hz=-0.3e6, seed=6)
+    satellites = [ToneSatellite(2, 1234.0, 600.6, 43.0, 1.1), ToneSatellite(31, -777.0, 5.5, 36.0, 2.2)]
+    samples = synthesize_tone_signal(satellites, config, 0.009)
     settings = AcquisitionSettings(coherent_ms=3, noncoherent=3, doppler_halfwidth_hz=1500.0, doppler_step_hz=300.0)
     return samples, config, settings, dict(prns=[2, 31, 8])
 
@@ -192,8 +192,8 @@ def test_cases_cover_what_they_claim():
 def test_a_zero_width_code_window_holds_the_nearest_delay():
     """123.4 chips is 603.2 samples at 5 MHz: a zero half-width still searches the nearest delay (603),
     in the core and in the reference alike, and finds a 50 dB-Hz signal there."""
-    sat = TestSatellite(4, 1000.0, 123.4, 50.0)
-    samples = synthesize_test_signal([sat], TestSignalConfig(), 0.011)
+    sat = ToneSatellite(4, 1000.0, 123.4, 50.0)
+    samples = synthesize_tone_signal([sat], ToneSignalConfig(), 0.011)
     window = AssistWindow(4, 1000.0, 500.0, code_phase_chips=123.4, code_halfwidth_chips=0.0)
     for implementation in (acquire, reference.acquire):
         result = implementation(samples, 5e6, 0.42e6, settings=AcquisitionSettings(), windows=[window])[0]

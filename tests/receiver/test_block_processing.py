@@ -12,7 +12,7 @@ import pytest
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.receiver.acquisition_reference import ca_code
+from indoorgnss.io.sources import SampleSource
 from indoorgnss.receiver.block_processing import (
     BlockConfig,
     block_spans,
@@ -22,7 +22,8 @@ from indoorgnss.receiver.block_processing import (
     grid_false_alarm_threshold,
     replica_open_loop,
 )
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
+from oracles.acquisition_reference import ca_code
 
 FS = 5e6
 IF = 0.42e6
@@ -60,7 +61,7 @@ def test_defaults_are_table_5_2_and_bad_values_are_refused():
 
 def _signal(satellites, seconds, noise_seed, noise_sigma=1.0):
     """Satellites (bits fixed by seed 1) plus independent complex white noise of the given seed."""
-    clean = synthesize_test_signal(satellites, TestSignalConfig(fs_hz=FS, if_hz=IF, noise_sigma=0.0, seed=1), seconds)
+    clean = synthesize_tone_signal(satellites, ToneSignalConfig(fs_hz=FS, if_hz=IF, noise_sigma=0.0, seed=1), seconds)
     rng = np.random.default_rng(noise_seed)
     noise = (rng.standard_normal(clean.size) + 1j * rng.standard_normal(clean.size)) * (noise_sigma / math.sqrt(2))
     return (clean + noise).astype(np.complex64)
@@ -70,7 +71,7 @@ def test_comb_equals_direct_numpy_correlation():
     """The bank against numpy on its definition: the IF mixing at each sample times the replica's residual
     carrier (its frequency less the IF) at the centre of the sample's chip (the two-stage wipe-off whose
     loss against the exact carrier the Rust tests check against theory)."""
-    x = _signal([TestSatellite(9, 800.0, 200.3, 45.0)], 0.004, noise_seed=3)
+    x = _signal([ToneSatellite(9, 800.0, 200.3, 45.0)], 0.004, noise_seed=3)
     replica = replica_open_loop(9, 790.0, 200.1, FS, IF, x.size)
     config = BlockConfig(code_span_chips=0.1, code_step_chips=0.05)
     (out,) = correlate_segments([x], 0, replica, 0, len(replica.start_sample), FS, config)
@@ -124,10 +125,10 @@ def tone_blocks():
     `cn0` dB-Hz), independent noise; the replica is open loop and 4 Hz off the true Doppler."""
     doppler, delay = 1500.0, 123.4
     seconds = 2.0
-    reference = _signal([TestSatellite(12, doppler, delay, 50.0, 0.5)], seconds, noise_seed=11)
+    reference = _signal([ToneSatellite(12, doppler, delay, 50.0, 0.5)], seconds, noise_seed=11)
     results = {}
     for cn0 in (40.0, 30.0, -100.0):
-        rover = _signal([TestSatellite(12, doppler + 2.3, delay + 0.07, cn0, -1.0)], seconds, noise_seed=12)
+        rover = _signal([ToneSatellite(12, doppler + 2.3, delay + 0.07, cn0, -1.0)], seconds, noise_seed=12)
         replica = replica_open_loop(12, doppler - 4.0, delay, FS, IF, reference.size)
         config = BlockConfig(false_alarm_probability=1e-3)
         ref_table = correlate_stream(read(reference), replica, FS, config)
@@ -179,8 +180,8 @@ def test_the_closed_form_threshold_matches_a_monte_carlo_of_the_grid(coherent_s,
     assert abs(config.threshold() - simulated) < 0.3, (config.threshold(), simulated)
 
 
-class _ArraySource:
-    """An in-memory stream with the IfSource interface process_rover uses."""
+class _ArraySource(SampleSource):
+    """An in-memory stream: the SampleSource that process_rover reads."""
 
     def __init__(self, samples):
         self.samples, self.fs_hz, self.if_hz, self.sample_count = samples, FS, IF, samples.size
@@ -195,12 +196,11 @@ def test_streamed_processing_equals_processing_at_once():
     The bank's f32 sums of the mixed-down samples run from the start of each stretch it reads, so the two
     round differently (1e-6 of the sums): the estimates agree to 1e-4 of their values or 1e-3 in their
     units (Hz, chips, dB-Hz), below 1% of their standard deviations here; everything else exactly."""
-    from indoorgnss.receiver.block_processing import correlate_streams, flag_cross_correlation
-    from indoorgnss.receiver.reference_rover import process_rover
+    from indoorgnss.receiver.block_processing import correlate_streams, flag_cross_correlation, process_rover
 
-    sats = [TestSatellite(12, 1500.0, 123.4, 50.0, 0.5), TestSatellite(5, -800.0, 700.1, 48.0, 1.0)]
+    sats = [ToneSatellite(12, 1500.0, 123.4, 50.0, 0.5), ToneSatellite(5, -800.0, 700.1, 48.0, 1.0)]
     reference = _signal(sats, 2.5, noise_seed=21)
-    rover = _signal([TestSatellite(12, 1502.0, 123.5, 35.0), TestSatellite(5, -801.0, 700.0, 30.0)], 2.5, noise_seed=22)
+    rover = _signal([ToneSatellite(12, 1502.0, 123.5, 35.0), ToneSatellite(5, -801.0, 700.0, 30.0)], 2.5, noise_seed=22)
     replicas = {
         s.prn: replica_open_loop(s.prn, s.doppler_hz + 3.0, s.code_phase_chips, FS, IF, reference.size) for s in sats
     }

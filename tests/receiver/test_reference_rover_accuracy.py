@@ -23,8 +23,8 @@ import pytest
 
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
-from indoorgnss.receiver.block_processing import BlockConfig
-from indoorgnss.receiver.reference_rover import process_rover, run_reference_rover
+from indoorgnss.receiver.block_processing import BlockConfig, process_rover
+from indoorgnss.runs.reference_rover import run_reference_rover
 from indoorgnss.sim.presets import preset
 from indoorgnss.sim.scenario import scenario_from_dict
 from indoorgnss.sim.simulate import simulate

@@ -13,10 +13,11 @@ import pytest
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.io.sources import SampleSource
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
 from indoorgnss.receiver.tracking import STATE_LOST, STATE_PLL, TrackingConfig, new_channel, records_to_frame, track
 from indoorgnss.sim.paths import CHIPS_PER_BIT, PathTrack, amplitude_for_cn0, synthesize
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
 
 FS = 2.5e6
 IF = 0.25e6
@@ -76,8 +77,8 @@ def test_config_defaults_are_table_5_1_and_match_rust():
 @pytest.mark.parametrize("doppler_error, code_error", [(250.0, 0.5), (-250.0, -0.5)])
 def test_pull_in_lock_accuracy_and_bit_sync(cn0, doppler_error, code_error):
     doppler, delay = 1234.0, 300.25 + 7 * 1023  # first code epoch 7 ms before a bit edge
-    sat = TestSatellite(PRN, doppler, delay, cn0, carrier_phase_rad=0.3)
-    samples = synthesize_test_signal([sat], TestSignalConfig(fs_hz=FS, if_hz=IF, seed=int(cn0)), 4.0)
+    sat = ToneSatellite(PRN, doppler, delay, cn0, carrier_phase_rad=0.3)
+    samples = synthesize_tone_signal([sat], ToneSignalConfig(fs_hz=FS, if_hz=IF, seed=int(cn0)), 4.0)
     frame, channel = _run(samples, doppler + doppler_error, np.mod(delay, 1023) + code_error)
     truth = {
         "code_chips": lambda s: s * 1.023e6 * (1 + doppler / L1) / FS - delay,
@@ -172,7 +173,7 @@ def test_track_front_with_acquisition_and_reacquisition_after_a_gap():
     assert abs(end["cn0_dbhz"].mean() - 45.0) < 1.5
 
 
-class _GapSource:
+class _GapSource(SampleSource):
     """An IfSource-like test signal made on demand (a long recording would not fit in memory): PRN 7 at
     45 dB-Hz with Doppler `before` until `gap[0]` s, noise alone until `gap[1]` s, then the satellite at
     Doppler `after`, its code having drifted at that Doppler through the gap (as after a step of the
@@ -184,9 +185,9 @@ class _GapSource:
         self.edges = [int(gap[0] * FS), int(gap[1] * FS)]
         # The same code phase at gap[0] with either Doppler: code_chips(t) = −delay + 1.023e6·(1 + f/L1)·t.
         self.satellites = [
-            [TestSatellite(PRN, before, delay, 45.0, 0.4)],
+            [ToneSatellite(PRN, before, delay, 45.0, 0.4)],
             [],
-            [TestSatellite(PRN, after, delay + (after - before) / L1 * 1.023e6 * gap[0], 45.0, 1.1)],
+            [ToneSatellite(PRN, after, delay + (after - before) / L1 * 1.023e6 * gap[0], 45.0, 1.1)],
         ]
         self.truth = lambda s: np.where(
             s < self.edges[0],
@@ -198,7 +199,7 @@ class _GapSource:
         count = min(count, self.sample_count - first)
         bounds = [first, *[min(max(e, first), first + count) for e in self.edges], first + count]
         pieces = [
-            synthesize_test_signal(sats, TestSignalConfig(fs_hz=FS, if_hz=IF, seed=5), (b - a) / FS, first_sample=a)
+            synthesize_tone_signal(sats, ToneSignalConfig(fs_hz=FS, if_hz=IF, seed=5), (b - a) / FS, first_sample=a)
             for sats, a, b in zip(self.satellites, bounds, bounds[1:])
             if b > a
         ]
@@ -233,8 +234,8 @@ def test_reacquisition_after_a_long_gap_widens_the_search_with_the_outage():
 
 
 def test_block_sizes_do_not_change_the_output():
-    sat = TestSatellite(PRN, 500.0, 33.3, 45.0)
-    samples = synthesize_test_signal([sat], TestSignalConfig(fs_hz=FS, if_hz=IF, seed=9), 0.6)
+    sat = ToneSatellite(PRN, 500.0, 33.3, 45.0)
+    samples = synthesize_tone_signal([sat], ToneSignalConfig(fs_hz=FS, if_hz=IF, seed=9), 0.6)
     a, _ = _run(samples, 520.0, 33.5, block=samples.size)
     b, _ = _run(samples, 520.0, 33.5, block=12_345)
     assert a.equals(b)

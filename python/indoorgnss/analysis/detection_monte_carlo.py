@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow, acquire
-from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
 
 ABSENT_PRNS = (2, 3)
 
@@ -54,7 +54,7 @@ def run_point(
     halfwidth = settings.doppler_halfwidth_hz
     detections = false_alarms = cells = 0
     for _trial in range(trials):
-        truth = TestSatellite(
+        truth = ToneSatellite(
             prn=1,
             doppler_hz=float(rng.uniform(-halfwidth, halfwidth) * 0.95),
             code_phase_chips=float(rng.uniform(0, 1023)),
@@ -62,8 +62,8 @@ def run_point(
             carrier_phase_rad=float(rng.uniform(0, 2 * np.pi)),
             with_data=with_data,
         )
-        config = TestSignalConfig(fs_hz=fs_hz, if_hz=if_hz, seed=int(rng.integers(1 << 62)))
-        samples = synthesize_test_signal([truth], config, settings.duration_s + 2e-3)
+        config = ToneSignalConfig(fs_hz=fs_hz, if_hz=if_hz, seed=int(rng.integers(1 << 62)))
+        samples = synthesize_tone_signal([truth], config, settings.duration_s + 2e-3)
         windows = [AssistWindow(prn, 0.0, halfwidth) for prn in (1, *ABSENT_PRNS)]
         results = acquire(samples, fs_hz, if_hz, settings=settings, windows=windows)
         present = results[0]

@@ -36,12 +36,12 @@ def demo(seed, coherent_ms, noncoherent, as_json):
     """Synthesize 5 MHz complex samples (IF 0.42 MHz) of six satellites at 36 to 47 dB-Hz, search all 32 PRNs
     and print what was found beside the truth."""
     from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire
-    from indoorgnss.sim.test_signal import TestSatellite, TestSignalConfig, synthesize_test_signal
+    from indoorgnss.sim.tone_signal import ToneSatellite, ToneSignalConfig, synthesize_tone_signal
 
-    satellites = [TestSatellite(p, d, c, n, carrier_phase_rad=0.5 * p) for p, d, c, n in DEMO_SATELLITES]
-    config = TestSignalConfig(fs_hz=5e6, if_hz=0.42e6, seed=seed)
+    satellites = [ToneSatellite(p, d, c, n, carrier_phase_rad=0.5 * p) for p, d, c, n in DEMO_SATELLITES]
+    config = ToneSignalConfig(fs_hz=5e6, if_hz=0.42e6, seed=seed)
     settings = AcquisitionSettings(coherent_ms=coherent_ms, noncoherent=noncoherent)
-    samples = synthesize_test_signal(satellites, config, settings.duration_s + 1e-3)
+    samples = synthesize_tone_signal(satellites, config, settings.duration_s + 1e-3)
     results = acquire(samples, config.fs_hz, config.if_hz, range(1, 33), settings)
     truth = {s.prn: s for s in satellites}
     if as_json:

@@ -177,11 +177,8 @@ def rr(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from indoorgnss.cli.track import write_receiver_outputs
-    from indoorgnss.io.atomic import atomic_output
     from indoorgnss.io.rinex_nav import read_rinex_nav
-    from indoorgnss.io.rinex_obs import write_rinex_obs
-    from indoorgnss.receiver.reference_rover import run_reference_rover
+    from indoorgnss.runs.reference_rover import run_reference_rover
 
     config = BlockConfig(
         coherent_s=coherent_s,
@@ -221,20 +218,7 @@ def rr(
             open_loop=open_loop or None,
             progress=report,
         )
-    if run.reference is not None:
-        write_receiver_outputs(run.reference, out / "reference", Path(reference.path).name, plots=not no_plots)
-    with atomic_output(out / "rover_observations.csv") as temporary:
-        run.observations.to_csv(temporary, index=False, float_format="%.12g")
-    usable = run.observations[run.observations.detected.astype(bool) & run.observations.pseudorange_m.notna()]
-    if not usable.empty:
-        write_rinex_obs(usable, out / "rover_observations.rnx")
-    if not no_plots:
-        from indoorgnss.receiver.reference_rover_plot import plot_reference_rover
-
-        for prn, rows in run.blocks.groupby("prn"):
-            plot_reference_rover(
-                rows, out / f"rr_PRN{prn:02d}.png", title=f"reference-rover: PRN {prn} (T_c {coherent_s * 1e3:g} ms)"
-            )
+    run.write(out, Path(reference.path).name, plots=not no_plots)
     detected = run.blocks.groupby("prn").detected.mean() if not run.blocks.empty else {}
     summary = ", ".join(f"{prn} {100 * share:.0f} %" for prn, share in detected.items()) or "none"
     mode = "open loop from the reference's acquisition" if run.open_loop else "reference tracked"

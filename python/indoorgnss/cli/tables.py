@@ -16,7 +16,7 @@ def _fmt(value: float, digits: int) -> str:
 
 
 def acquisition_table(results: Sequence[AcquisitionResult], title: str, truth: dict | None = None) -> Table:
-    """A table of acquisition results, one row per PRN; with `truth` (prn -> TestSatellite) also errors."""
+    """A table of acquisition results, one row per PRN; with `truth` (prn -> ToneSatellite) also errors."""
     table = Table(title=title, title_justify="left")
     for name in ("PRN", "detected", "Doppler Hz", "code chips", "C/N0 dB-Hz", "metric", "threshold"):
         table.add_column(name, justify="right")

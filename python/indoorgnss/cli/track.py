@@ -61,7 +61,7 @@ def track(
     from indoorgnss.io.rinex_nav import read_rinex_nav
     from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
     from indoorgnss.positioning.wls import SolverConfig
-    from indoorgnss.receiver.pipeline import run_receiver
+    from indoorgnss.runs.receiver import run_receiver
 
     source = open_if(
         path,
@@ -93,38 +93,9 @@ def track(
             observation_rate_hz=rate_hz,
             progress=lambda done, _: progress.update(task, completed=done),
         )
-    write_receiver_outputs(run, out, Path(path).name, plots=not no_plots)
+    run.write(out, Path(path).name, plots=not no_plots)
     solved = int((run.pvt["status"] == "ok").sum()) if not run.pvt.empty else 0
     click.echo(
         f"{len(run.tracks)} channels tracked, ephemeris for PRN {', '.join(map(str, run.decoded_prns)) or 'none'}; "
         f"{len(run.observations)} observations, {solved} of {len(run.pvt)} epochs solved; wrote {out}"
     )
-
-
-def write_receiver_outputs(run, out: Path, name: str, plots: bool = True) -> None:
-    """The standard receiver's files in `out`: acquisition.csv, observations.csv and .rnx, pvt.csv, .kml,
-    .geojson, .nmea, and tracking_PRNnn.png per channel (each written atomically)."""
-    import pandas as pd
-
-    from indoorgnss.io.atomic import atomic_output
-    from indoorgnss.io.rinex_obs import write_rinex_obs
-    from indoorgnss.io.trajectory import write_trajectory_csv
-    from indoorgnss.io.trajectory_formats import write_geojson, write_kml, write_nmea
-
-    out.mkdir(parents=True, exist_ok=True)
-    with atomic_output(out / "acquisition.csv") as temporary:
-        pd.DataFrame([r.to_record() for r in run.acquisition]).to_csv(temporary, index=False)
-    with atomic_output(out / "observations.csv") as temporary:
-        run.observations.to_csv(temporary, index=False, float_format="%.12g")
-    if not run.observations.empty:
-        write_rinex_obs(run.observations, out / "observations.rnx")
-    if not run.pvt.empty:
-        write_trajectory_csv(run.pvt, out / "pvt.csv")
-        write_kml(run.pvt, out / "pvt.kml", name=name)
-        write_geojson(run.pvt, out / "pvt.geojson")
-        write_nmea(run.pvt, out / "pvt.nmea")
-    if plots:
-        from indoorgnss.receiver.tracking_plot import plot_channel
-
-        for prn, frame in run.tracks.items():
-            plot_channel(frame, out / f"tracking_PRN{prn:02d}.png", title=f"{name}: PRN {prn}")

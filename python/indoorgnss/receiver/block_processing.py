@@ -14,7 +14,7 @@ docs/reference-rover.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -22,6 +22,7 @@ import pandas as pd
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
 from indoorgnss.gnss.constants import SPEED_OF_LIGHT_MPS
+from indoorgnss.io.sources import SampleSource
 from indoorgnss.receiver.tracking import STATE_LOST
 
 CA_CHIP_RATE_CPS = 1.023e6
@@ -664,3 +665,155 @@ def reference_block_doppler(
     with np.errstate(divide="ignore", invalid="ignore"):
         slope = (count * ste - st * se) / (count * stt - st * st)
     return doppler + np.where(usable & np.isfinite(slope), slope, 0.0)
+
+
+# ---------------------------------------------------------------------------------------------- the window loop
+# Both streams read once, a window at a time, for every satellite: correlated with each replica
+# (`correlate_jobs`), the periods kept until the blocks that need them are estimated
+# (`estimate_block_columns`), then flagged for cross-correlation (`flag_cross_correlation`).
+
+
+def shift_replica_if(replica: Replica, if_hz: float, fs_hz: float) -> Replica:
+    """The replica for a stream whose IF is `if_hz` (front ends with different IFs on one clock)."""
+    delta = if_hz - replica.if_hz
+    if delta == 0:
+        return replica
+    return replace(
+        replica,
+        carrier_freq_hz=replica.carrier_freq_hz + delta,
+        if_hz=if_hz,
+        carrier_cycles=np.mod(replica.carrier_cycles + replica.start_sample.astype(np.float64) * delta / fs_hz, 1.0),
+    )
+
+
+EMIT_EVERY_S = 2.0
+"""Blocks are estimated once this much new signal is covered (the per-call cost is mostly fixed)."""
+
+
+class _Satellite:
+    """One satellite's periods not yet needed by no future block, and where its next block may start."""
+
+    def __init__(self, replica: Replica, rover_replica: Replica):
+        self.replica = replica
+        self.rover_replica = rover_replica
+        self.starts = replica.start_sample.astype(np.int64)
+        self.ends = np.append(self.starts[1:], replica.end_sample)
+        self.next_segment = 0
+        self.reference: list[PeriodTable] = []
+        self.rover: list[PeriodTable] = []
+        self.done_until_s = -np.inf
+        self.origin_s: float | None = None
+
+
+def _correlate_window(picks, buffers, first_sample: int, fs: float, config: BlockConfig) -> None:
+    """Correlate each picked satellite's segments next_segment..last_segment (`picks`: (satellite,
+    last_segment)) with both streams' samples (`buffers`, starting at `first_sample`) in one Rust call, and
+    keep the periods."""
+    jobs = []
+    for sat, j in picks:
+        if sat.rover_replica is sat.replica:
+            jobs.append((sat.replica, sat.next_segment, j, [0, 1]))
+        else:  # front ends with different IFs: one replica per stream
+            jobs += [(sat.replica, sat.next_segment, j, [0]), (sat.rover_replica, sat.next_segment, j, [1])]
+    tables = iter(correlate_jobs(buffers, first_sample, jobs, fs, config))
+    for sat, j in picks:
+        if sat.rover_replica is sat.replica:
+            reference, rover = next(tables)
+        else:
+            (reference,), (rover,) = next(tables), next(tables)
+        sat.reference.append(reference)
+        sat.rover.append(rover)
+        sat.next_segment = j
+
+
+def _emit_blocks(sat: _Satellite, fs: float, config: BlockConfig, from_start: bool, final: bool) -> dict | None:
+    """Estimate the blocks whose span and noise window the kept periods cover (all that remain when
+    `final`), then drop the periods no later block needs: their columns (`estimate_block_columns`)."""
+    kept = [t for t in sat.rover if len(t.samples)]
+    if not kept:
+        return None
+    half = config.coherent_s / 2
+    reach = max(half, config.noise_window_s / 2) + 2e-3
+    first_mid = (kept[0].epoch_sample[0] + 0.5 * kept[0].samples[0]) / fs
+    last_mid = (kept[-1].epoch_sample[-1] + 0.5 * kept[-1].samples[-1]) / fs
+    high = np.inf if final else last_mid - reach
+    if not final and high - max(sat.done_until_s, first_mid) < EMIT_EVERY_S:
+        return None  # wait for more periods (fewer, larger estimate calls)
+    reference, rover = concatenate_tables(sat.reference), concatenate_tables(sat.rover)
+    mid = (rover.epoch_sample + 0.5 * rover.samples) / fs
+    if sat.origin_s is None:
+        sat.origin_s = mid[0] - 0.5e-3 + half
+    blocks = estimate_block_columns(
+        rover, reference, sat.replica, fs, config, from_start, sat.origin_s, (sat.done_until_s, high)
+    )
+    if not final:
+        sat.done_until_s = high
+        keep = mid >= high - reach
+        first = int(np.argmax(keep)) if keep.any() else len(mid)
+        sat.reference = [
+            PeriodTable(
+                *(getattr(reference, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                reference.offsets_chips,
+                reference.segment[first:],
+            )
+        ]
+        sat.rover = [
+            PeriodTable(
+                *(getattr(rover, n)[first:] for n in ("epoch_sample", "samples", "values", "noise")),
+                rover.offsets_chips,
+                rover.segment[first:],
+            )
+        ]
+    return blocks
+
+
+def _read_window(reference_source: SampleSource, rover_source: SampleSource, first: int, count: int) -> tuple:
+    """Both streams' samples first..first+count: as recorded (int16 I/Q views of the files, which the Rust
+    bank reads directly) where both streams allow it, else decoded to complex64."""
+    sources = (reference_source, rover_source)
+    raw = tuple(source.read_iq16(first, count) for source in sources)
+    if all(r is not None for r in raw):
+        return raw
+    return tuple(np.ascontiguousarray(source.read_samples(first, count), dtype=np.complex64) for source in sources)
+
+
+def process_rover(
+    reference_source: SampleSource,
+    rover_source: SampleSource,
+    replicas: dict[int, Replica],
+    config: BlockConfig,
+    progress=None,
+    from_start: bool = False,
+) -> pd.DataFrame:
+    """Block-process the rover for every replica: `BLOCK_COLUMNS` rows (blocks placed as `block_spans`
+    places them). Both streams are read once, `config.chunk_s` at a time, for all satellites; each
+    satellite keeps only the periods its next blocks need (memory bounded by T_c and the noise window).
+    `progress(done, total)` counts samples."""
+    fs = reference_source.fs_hz
+    count = min(reference_source.sample_count, rover_source.sample_count)
+    satellites = [_Satellite(r, shift_replica_if(r, rover_source.if_hz, fs)) for r in replicas.values()]
+    satellites = [sat for sat in satellites if len(sat.starts)]
+    if not satellites:
+        return pd.DataFrame(columns=BLOCK_COLUMNS)
+    begin = int(min(sat.starts[0] for sat in satellites))
+    finish = int(min(count, max(sat.ends[-1] for sat in satellites)))
+    step = max(1, int(round(config.chunk_s * fs)))
+    tables = []
+    for window_start in range(begin, finish, step):
+        window_end = window_start + step
+        picks = [(sat, int(np.searchsorted(sat.starts, window_end, side="left"))) for sat in satellites]
+        picks = [(sat, j) for sat, j in picks if j > sat.next_segment]
+        if picks:
+            need = min(count, max(int(sat.ends[j - 1]) for sat, j in picks))
+            buffers = _read_window(reference_source, rover_source, window_start, need - window_start)
+            _correlate_window(picks, buffers, window_start, fs, config)
+            for sat, _ in picks:
+                tables.append(_emit_blocks(sat, fs, config, from_start, final=False))
+        if progress is not None:
+            progress(min(window_end, finish) - begin, finish - begin)
+    tables += [_emit_blocks(sat, fs, config, from_start, final=True) for sat in satellites]
+    blocks = blocks_frame(tables)
+    if blocks.empty:
+        return blocks
+    blocks = blocks.sort_values(["prn", "receiver_time_s"], kind="stable").reset_index(drop=True)
+    return flag_cross_correlation(blocks, config)

@@ -1,5 +1,5 @@
 """The standard receiver end to end on a simulated open-sky recording: IF samples → acquisition →
-tracking → frame synchronization → observables → positions, and the `indoorgnss track` command."""
+tracking → frame synchronization → observables → positions (`runs.receiver.run_receiver`)."""
 
 from __future__ import annotations
 
@@ -8,14 +8,12 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
-from indoorgnss.cli import main
 from indoorgnss.gnss.frames import geodetic_to_ecef
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.positioning.wls import SolverConfig
-from indoorgnss.receiver.pipeline import run_receiver
+from indoorgnss.runs.receiver import run_receiver
 
 CHIP_M = 299_792_458.0 / 1.023e6
 
@@ -71,36 +69,3 @@ def test_positions_are_within_metres_of_the_truth(simulated, run):
     )
     assert np.median(errors) < 8.0 and errors.max() < 25.0, np.percentile(errors, [50, 95, 100])
     assert np.sqrt(np.mean(solved[["ve_mps", "vn_mps", "vu_mps"]].to_numpy() ** 2)) < 0.5  # static antenna
-
-
-def test_track_command_writes_observations_rinex_pvt_and_plots(simulated, tmp_path):
-    _, result = simulated
-    out = tmp_path / "out"
-    outcome = CliRunner().invoke(
-        main,
-        [
-            "track",
-            str(result.files["metadata"]),
-            "--stream",
-            "reference",
-            "--nav",
-            str(result.files["navigation"]),
-            "--duration",
-            "13",
-            "--out",
-            str(out),
-        ],
-    )
-    assert outcome.exit_code == 0, outcome.output
-    for name in (
-        "observations.csv",
-        "observations.rnx",
-        "pvt.csv",
-        "pvt.kml",
-        "pvt.geojson",
-        "pvt.nmea",
-        "acquisition.csv",
-    ):
-        assert (out / name).is_file(), name
-    assert len(list(out.glob("tracking_PRN*.png"))) == len(result.prns)
-    assert "epochs solved" in outcome.output

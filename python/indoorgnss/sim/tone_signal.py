@@ -1,5 +1,6 @@
-"""A minimal GPS L1 C/A test-signal generator (Rust `synth` module): satellites with constant Doppler,
-code delay and C/N0 in complex white Gaussian noise, with optional LNAV-rate random data bits.
+"""A minimal GPS L1 C/A signal generator for tests, benchmarks and the demo (Rust `synthesize_tone`):
+satellites with constant Doppler, code delay and C/N0 in complex white Gaussian noise, with optional
+LNAV-rate random data bits.
 
 The noise has variance `noise_sigma`² per complex sample, so N0 = σ²/fs and each satellite's power is
 C = 10^(C/N0/10)·N0. The same seed gives the same samples, and a signal made in pieces equals the
@@ -16,10 +17,8 @@ from indoorgnss.errors import ConfigurationError
 
 
 @dataclass(frozen=True)
-class TestSatellite:
-    """One satellite of a test signal."""
-
-    __test__ = False  # not a pytest test class
+class ToneSatellite:
+    """One satellite of a tone signal."""
 
     prn: int
     doppler_hz: float
@@ -31,10 +30,8 @@ class TestSatellite:
 
 
 @dataclass(frozen=True)
-class TestSignalConfig:
-    """Sampling and noise of a test signal."""
-
-    __test__ = False
+class ToneSignalConfig:
+    """Sampling and noise of a tone signal."""
 
     fs_hz: float = 5e6
     if_hz: float = 0.42e6
@@ -42,9 +39,9 @@ class TestSignalConfig:
     seed: int = 1
 
 
-def synthesize_test_signal(
-    satellites: list[TestSatellite],
-    config: TestSignalConfig = TestSignalConfig(),
+def synthesize_tone_signal(
+    satellites: list[ToneSatellite],
+    config: ToneSignalConfig = ToneSignalConfig(),
     duration_s: float = 0.01,
     *,
     first_sample: int = 0,
@@ -73,12 +70,12 @@ def synthesize_test_signal(
 
 def random_satellites(
     count: int, cn0_dbhz: float, seed: int, doppler_halfwidth_hz: float = 5000.0
-) -> list[TestSatellite]:
+) -> list[ToneSatellite]:
     """`count` distinct PRNs with uniformly random Doppler, code delay and carrier phase."""
     rng = np.random.default_rng(seed)
     prns = rng.choice(np.arange(1, 33), size=count, replace=False)
     return [
-        TestSatellite(
+        ToneSatellite(
             prn=int(prn),
             doppler_hz=float(rng.uniform(-doppler_halfwidth_hz, doppler_halfwidth_hz)),
             code_phase_chips=float(rng.uniform(0, 1023)),

@@ -1,6 +1,6 @@
 """The reference-rover receiver end to end on the simulated open-sky recording (reference and rover 5 m
 apart on one clock): the reference tracked by the standard receiver, the rover block-processed, the
-differential estimates against the truth of both antennas, and the `indoorgnss rr` command."""
+differential estimates against the truth of both antennas (`runs.reference_rover.run_reference_rover`)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,11 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
-from indoorgnss.cli import main
 from indoorgnss.io.ifdata import open_if
 from indoorgnss.io.rinex_nav import read_rinex_nav
 from indoorgnss.receiver.block_processing import BlockConfig
-from indoorgnss.receiver.reference_rover import run_reference_rover
+from indoorgnss.runs.reference_rover import run_reference_rover
 
 CONFIG = BlockConfig()
 
@@ -107,48 +105,3 @@ def test_rover_pseudoranges_match_the_truth_after_the_common_clock(rr_run, truth
     error = difference - difference.groupby(merged.t).transform("mean")
     # The reference's DLL (2 Hz, 45-50 dB-Hz: under 1 m) plus the rover's block estimate (under 3 m).
     assert np.sqrt(np.mean(error**2)) < 3.0, error.describe()
-
-
-def test_rr_command_writes_rover_observations_rinex_plots_and_reference_outputs(simulated, tmp_path):
-    _, result = simulated
-    out = tmp_path / "rr"
-    args = [
-        "rr",
-        "--metadata",
-        str(result.files["metadata"]),
-        "--reference-stream",
-        "reference",
-        "--rover-stream",
-        "rover",
-        "--nav",
-        str(result.files["navigation"]),
-        "--duration",
-        "8",
-        "--out",
-        str(out),
-    ]
-    outcome = CliRunner().invoke(main, args)
-    assert outcome.exit_code == 0, outcome.output
-    table = pd.read_csv(out / "rover_observations.csv")
-    assert {
-        "gps_week",
-        "tow_s",
-        "prn",
-        "pseudorange_m",
-        "doppler_hz",
-        "carrier_cycles",
-        "cn0_dbhz",
-        "lock",
-        "differential_doppler_hz",
-        "differential_code_chips",
-        "differential_code_m",
-        "reference_cn0_dbhz",
-        "detected",
-    } <= set(table.columns)
-    assert (out / "reference" / "observations.csv").exists() and list(out.glob("rr_PRN*.png"))
-    assert len(list(out.glob("rr_PRN*.png"))) == table.prn.nunique()
-
-
-def test_rr_command_refuses_mixed_inputs(tmp_path):
-    outcome = CliRunner().invoke(main, ["rr", "--reference", "a.bin", "--out", str(tmp_path)])
-    assert outcome.exit_code == 2 and "--rover" in outcome.output
