@@ -1,3 +1,4 @@
 """GPS models: time (``time``), frames (``frames``), broadcast ephemeris records and selection
-(``ephemeris``), satellite orbits and clocks (``orbits``), ionosphere and troposphere (``atmosphere``) and
-the physical constants they share (``constants``). Pure Python and numpy; per-epoch work."""
+(``ephemeris``), satellite orbits and clocks (``orbits``), ionosphere and troposphere (``atmosphere``), the
+LNAV message decoded and encoded (``lnav``, ``lnav_encode``, ``lnav_parity``) and the physical constants
+they share (``constants``). Pure Python and numpy; per-epoch work."""

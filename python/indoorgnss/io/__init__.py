@@ -1,1 +1,5 @@
-"""File formats: IF sample recordings and their ION metadata, observation files, trajectories."""
+"""File formats: IF sample recordings (``ifdata``: ``open_if``, ``IfSource``), their sample layouts
+(``sample_format``) and ION GNSS SDR metadata (``ion_metadata``), the interface every sample stream offers
+the receivers (``sources.SampleSource``); the observation table (``observations``), RINEX observation and
+navigation files (``rinex_obs``, ``rinex_nav``), u-blox UBX (``ubx``), trajectories (``trajectory``,
+``trajectory_formats``: CSV, KML, GeoJSON, NMEA) and atomic output (``atomic``)."""

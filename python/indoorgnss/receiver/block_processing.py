@@ -1,4 +1,4 @@
-"""Reference-assisted block processing of a rover stream (thesis Section 3.2.3; issue 6).
+"""Reference-assisted block processing of a rover stream (thesis Section 3.2.3).
 
 The reference channel's NCOs (from the standard receiver's tracking, or open loop from an acquisition)
 define a replica; both streams are correlated with it period by period at a comb of code-delay offsets
@@ -9,6 +9,12 @@ block of coherent length T_c is then searched on a grid of Doppler and code-dela
 f_rr = f_rov − f_ref (Equation 4-1) and of the differential code delay; its energy against the noise
 floor of two far noise correlators gives the rover's C/N0 and a detection decision. See
 docs/reference-rover.md.
+
+The module reads in the order of the data: the configuration (`BlockConfig`, its detection threshold),
+the replica (`Replica`, from tracking or open loop), the correlation of both streams with it
+(`correlate_jobs`, `PeriodTable`), the blocks' placement and estimates (`block_spans`,
+`estimate_block_columns`), the cross-correlation flag, and the window loop that drives them over two
+recordings (`process_rover`: both streams read once, a window at a time, for every satellite).
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.io.ifdata import IfSource
 from indoorgnss.io.sources import SampleSource
 from indoorgnss.receiver.acquisition import AcquisitionSettings, acquire_source
 from indoorgnss.receiver.block_processing import CHIP_M, Replica, replica_from_tracking, replica_open_loop
@@ -45,7 +46,7 @@ ROVER_COLUMNS = [
 not estimated, NaN; lock = detected) plus the differential estimates of `BLOCK_COLUMNS`."""
 
 
-def check_streams(reference, rover) -> None:
+def check_streams(reference: SampleSource, rover: SampleSource) -> None:
     """Both streams must share the sampling rate (one clock)."""
     if abs(reference.fs_hz - rover.fs_hz) > 1e-6 * reference.fs_hz:
         raise ConfigurationError(
@@ -92,7 +93,7 @@ def common_sample_count(reference: SampleSource, rover: SampleSource, duration_s
     return count
 
 
-def open_loop_replicas(reference_source, sample_count: int) -> dict[int, Replica]:
+def open_loop_replicas(reference_source: IfSource, sample_count: int) -> dict[int, Replica]:
     """Constant-Doppler replicas of every satellite detected in the first `sample_count` samples of the
     reference: coherent and non-coherent lengths as long as the recording allows (at most 10 ms x 4)."""
     fs = reference_source.fs_hz
