@@ -20,7 +20,7 @@ the pseudoranges and the positions deliver against the simulator's truth, next t
     open-sky-static with its elevation-dependent C/N0, against truth_observations.csv, after removing the
     per-epoch common part (the receiver clock), per satellite and pooled, next to the DLL thermal noise
     λc·sqrt(B_n·D/(2·C/N0)) with D the early-to-late spacing (the comparison of
-    tests/receiver/test_pipeline.py, which writes d = 0.5 chip, the early or late offset).
+    tests/runs/test_receiver_run.py, which writes d = 0.5 chip, the early or late offset).
 (c) Position errors of the PVT of the same run against the truth trajectory (`positioning.evaluate`).
 
 Units: C/N0 dB-Hz, Doppler Hz, ranges and positions m, times s.
@@ -521,7 +521,7 @@ def main() -> None:
     )
     print(
         f"\n(With the early or late offset d = {config.correlator_offset_chips:g} chip in place of the early-late spacing D, "
-        "as tests/receiver/test_pipeline.py writes it, every prediction would be 1/√2 of the above. The RMS is over "
+        "as tests/runs/test_receiver_run.py writes it, every prediction would be 1/√2 of the above. The RMS is over "
         "the epochs; 'independent samples' as in (a), per satellite with lags up to 1 s. 'Code slide': how fast the "
         "code delay moves over the sample grid; below the DLL bandwidth the small bias of the sampled correlators "
         "that depends on the code's sub-sample alignment is not averaged out. 'Beat': as in (a), the frequency at "
