@@ -5,6 +5,7 @@ imports included), and each sub-package imports only the layers below it.
     io                                      file formats (may use gnss)
     receiver, positioning, sim              the stages (each may use gnss and io, not one another)
     analysis                                statistics and theory over the stages' results
+    config                                  every stage's configuration record from and to TOML
     runs                                    one function per arrow of the data flow (may use every stage)
     cli                                     the commands (on top)
 
@@ -29,8 +30,9 @@ ALLOWED = {
     "io": {"gnss", "io"},
     **{stage: {"gnss", "io", stage} for stage in STAGES},
     "analysis": {"gnss", "io", *STAGES, "analysis"},
-    "runs": {"gnss", "io", *STAGES, "analysis", "runs"},
-    "cli": {"gnss", "io", *STAGES, "analysis", "runs", "cli"},
+    "config": {"gnss", "io", *STAGES, "config"},
+    "runs": {"gnss", "io", *STAGES, "analysis", "config", "runs"},
+    "cli": {"gnss", "io", *STAGES, "analysis", "config", "runs", "cli"},
 }
 """The sub-packages each sub-package may import."""
 RUN_COMMANDS = ("indoorgnss.cli.track", "indoorgnss.cli.rr")

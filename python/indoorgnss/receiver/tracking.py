@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.io.sources import SampleSource
 
 if TYPE_CHECKING:
     from indoorgnss.receiver.acquisition import AcquisitionSettings, AssistWindow
@@ -137,7 +138,7 @@ def records_to_frame(prn: int, columns: Sequence[dict], fs_hz: float):
 
 
 def _reader(source_or_samples, start_sample: int, fs_hz: float):
-    if hasattr(source_or_samples, "read_samples"):
+    if isinstance(source_or_samples, SampleSource):
         total = int(source_or_samples.sample_count)
         return (lambda first, count: source_or_samples.read_samples(first, count)), total
     samples = np.asarray(source_or_samples)
@@ -360,7 +361,7 @@ def track(
     code epoch, s) and state_name. A channel in the lost state is reacquired as `reacquisition` says
     (`ReacquisitionPolicy`). `progress(done_s, total_s)` is called after every block.
     """
-    if hasattr(source_or_samples, "read_samples"):
+    if isinstance(source_or_samples, SampleSource):
         fs_hz = source_or_samples.fs_hz if fs_hz is None else fs_hz
         if_hz = source_or_samples.if_hz if if_hz is None else if_hz
     if fs_hz is None or if_hz is None:
