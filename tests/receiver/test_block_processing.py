@@ -1,4 +1,4 @@
-"""Reference-assisted block processing (issue 6): the correlator comb against direct numpy correlation,
+"""Reference-assisted block processing: the correlator comb against direct numpy correlation,
 the configuration, block placement, and estimates on test signals with known differential Doppler,
 code delay and C/N0."""
 

@@ -1,5 +1,5 @@
-"""The reference-rover receiver's differential Doppler against the Cramér-Rao bound (issue 6, first figure;
-thesis Section 3.2.3, Equations 3-7 and 3-8), on a short simulated recording: a static rover in the
+"""The reference-rover receiver's differential Doppler against the Cramér-Rao bound
+(thesis Section 3.2.3, Equations 3-7 and 3-8), on a short simulated recording: a static rover in the
 "line-of-sight" environment (no fading, no multipath) behind an attenuator, 5 m from a static reference.
 
 The bound the tests use is the two-antenna one, var(f_rr) = CRB(C/N0_rover) + CRB(C/N0_reference) with

@@ -1,4 +1,4 @@
-"""The tracking channel on simulated signals with truth (issue 5): pull-in from acquisition-level errors,
+"""The tracking channel on simulated signals with truth: pull-in from acquisition-level errors,
 lock, code and carrier accuracy, bit synchronization, Doppler jitter against thesis Equation 3-5, C/N0
 accuracy, Doppler dynamics, loss of lock and reacquisition.
 
