@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from indoorgnss.errors import ConfigurationError
+from indoorgnss.io.sample_format import SAMPLE_FORMATS
 from indoorgnss.receiver.block_processing import BlockConfig
 
 _DEFAULT = BlockConfig()
@@ -61,7 +62,7 @@ def _open_streams(
 @click.option(
     "--format",
     "sample_format",
-    help="Sample format of both files (without --metadata): int8, int8-iq, int16-iq, float32-iq, 2bit, 1bit.",
+    help=f"Sample format of both files (without --metadata): {', '.join(SAMPLE_FORMATS)}.",
 )
 @click.option("--conjugate", is_flag=True, help="Conjugate complex samples (I − jQ).")
 @click.option(

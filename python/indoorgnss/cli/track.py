@@ -6,7 +6,9 @@ from pathlib import Path
 
 import click
 
-from indoorgnss.cli.options import if_input_options
+from indoorgnss.cli.options import enum_choices, if_input_options, record_default
+from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
+from indoorgnss.runs.receiver import DEFAULT_OBSERVATION_RATE_HZ
 
 
 @click.command()
@@ -22,11 +24,18 @@ from indoorgnss.cli.options import if_input_options
 @click.option(
     "--duration", "duration_s", type=float, default=None, help="Seconds of the recording to process [default: all]."
 )
-@click.option("--rate", "rate_hz", type=float, default=10.0, show_default=True, help="Observation and PVT rate, Hz.")
+@click.option(
+    "--rate",
+    "rate_hz",
+    type=float,
+    default=DEFAULT_OBSERVATION_RATE_HZ,
+    show_default=True,
+    help="Observation and PVT rate, Hz.",
+)
 @click.option(
     "--weighting",
-    type=click.Choice(["identical", "elevation", "cn0"]),
-    default="identical",
+    type=enum_choices(WeightingModel),
+    default=record_default(WeightingConfig, "model"),
     show_default=True,
     help="Weighting model of the position solution (thesis Eq 5-2, 5-4, 5-6).",
 )

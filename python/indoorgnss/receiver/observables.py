@@ -32,6 +32,8 @@ from indoorgnss.io.schema import OBSERVATIONS, check_table
 from indoorgnss.receiver.navigation import Subframe, find_subframes
 from indoorgnss.receiver.tracking import STATE_PLL
 
+DEFAULT_OBSERVATION_RATE_HZ = 10.0
+"""Rate of the observation epochs (and of the PVT) when none is given, Hz."""
 INITIAL_FLIGHT_TIME_S = 0.068
 """Flight time assumed for the nearest satellite when the receiver clock is first set, s."""
 
@@ -77,7 +79,9 @@ def observation_epochs(timed: dict[int, pd.DataFrame], rate_hz: float) -> np.nda
     return np.arange(first, max(end for _, end in spans) + 1e-9, 1.0 / rate_hz)
 
 
-def observables(tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float = 10.0) -> pd.DataFrame:
+def observables(
+    tracks: dict[int, pd.DataFrame], gps_week: int, rate_hz: float = DEFAULT_OBSERVATION_RATE_HZ
+) -> pd.DataFrame:
     """The observation table (DESIGN.md columns) of tracked channels at a common receive time every
     1/rate_hz s: gps_week, tow_s (receiver clock), prn, pseudorange_m, doppler_hz, carrier_cycles (RINEX
     sign), cn0_dbhz, lock (PLL state, no loss since the previous epoch), and receiver_time_s (the epoch

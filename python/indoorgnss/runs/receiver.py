@@ -22,7 +22,7 @@ from indoorgnss.positioning.epochs import solve_table
 from indoorgnss.positioning.wls import SolverConfig
 from indoorgnss.receiver.acquisition import AcquisitionResult, AcquisitionSettings, acquire_source
 from indoorgnss.receiver.navigation import NavigationDecoder
-from indoorgnss.receiver.observables import channel_bits, observables
+from indoorgnss.receiver.observables import DEFAULT_OBSERVATION_RATE_HZ, channel_bits, observables
 from indoorgnss.receiver.tracking import TrackingConfig, track
 from indoorgnss.receiver.tracking_plot import plot_channel
 
@@ -86,7 +86,7 @@ def run_receiver(
     acquisition: AcquisitionSettings = AcquisitionSettings(coherent_ms=4, noncoherent=10),
     tracking: TrackingConfig = TrackingConfig(),
     solver: SolverConfig = SolverConfig(),
-    observation_rate_hz: float = 10.0,
+    observation_rate_hz: float = DEFAULT_OBSERVATION_RATE_HZ,
     progress=None,
 ) -> ReceiverRun:
     """Acquire every PRN, track the detected ones, decode their navigation messages, form observables
