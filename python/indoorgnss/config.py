@@ -25,14 +25,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
 from pydantic import BaseModel, ValidationError
 
-from indoorgnss.errors import ConfigurationError, InputFileError
+from indoorgnss.errors import ConfigurationError
+from indoorgnss.io.toml_file import read_toml
 
 NONE_VALUE = "none"
 """The TOML value of a field that is None."""
@@ -65,21 +61,6 @@ def field_default(record_type: type, name: str) -> Any:
                 return f.default_factory()
             raise ConfigurationError(f"{record_type.__name__}.{name} has no default")
     raise ConfigurationError(f"{record_type.__name__} has no field {name!r}")
-
-
-def read_toml(path: str | Path) -> dict:
-    """The tables of a TOML file (InputFileError naming the file if it cannot be read or parsed)."""
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as error:
-        raise InputFileError(f"{path}: cannot read the configuration file ({error.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputFileError(f"{path}: the configuration file is not UTF-8 text") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputFileError(f"{path}: not valid TOML: {error}") from None
 
 
 def load_record(record_type: type, source: str | Path | Mapping, section: str | None = None):

@@ -26,17 +26,13 @@ import typing
 from pathlib import Path
 from typing import Any, Literal
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from indoorgnss.errors import ConfigurationError, InputFileError
 from indoorgnss.gnss.constants import CA_MAIN_LOBE_HZ, SECONDS_PER_DAY, SECONDS_PER_WEEK
 from indoorgnss.gnss.time import gps_from_datetime
+from indoorgnss.io.toml_file import read_toml
 from indoorgnss.sim.channel import ENVIRONMENTS, OpenSkyCn0Model
 from indoorgnss.sim.motion import MotionModel, StaticMotion
 
@@ -439,16 +435,7 @@ def load_scenario(path: str | Path) -> Scenario:
     file's folder. A missing or unparsable file, a field of the wrong type or outside its range, an
     unknown field or a missing nav file raises InputFileError naming the file and the field."""
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as error:
-        raise InputFileError(f"{path}: cannot read the scenario file ({error.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputFileError(f"{path}: the scenario file is not UTF-8 text") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputFileError(f"{path}: not valid TOML: {error}") from None
+    data = read_toml(path, kind="scenario file")
     data = _resolve_paths(data, path.resolve().parent)
     if "name" not in data and re.match(_NAME_PATTERN, path.stem):
         data["name"] = path.stem[:80]
