@@ -3,6 +3,8 @@ errors a user can cause, and the real recordings of ../shared/data/if (marked ``
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -182,14 +184,24 @@ def test_sample_format_decode_and_the_reversed_order():
     assert SampleFormat.from_name("INT16_IQ") is SAMPLE_FORMATS["int16-iq"]
 
 
+def _layout(*fields, reversed=False):
+    """A layout dict for `_core.decode_samples` from the SampleLayout fields in declaration order."""
+    names = _core.config_fields("sample_layout")
+    return dict(zip(names, (*fields, reversed), strict=True))
+
+
 def test_decode_samples_binding_directly():
     raw = np.array([0x02, 0x01, 0xFE, 0xFF], dtype=np.uint8)
-    out = _core.decode_samples(raw, 4, 2, True, 1, 0, 16, True, "TC", False)
+    out = _core.decode_samples(raw, _layout(4, 2, True, 1, 0, 16, True, "TC"), False)
     assert out.dtype == np.complex64
     np.testing.assert_array_equal(out, [258 - 2j])
-    np.testing.assert_array_equal(_core.decode_samples(raw, 4, 2, True, 1, 0, 16, True, "TC", True), [258 + 2j])
+    np.testing.assert_array_equal(
+        _core.decode_samples(raw, _layout(4, 2, True, 1, 0, 16, True, "TC"), True), [258 + 2j]
+    )
     # big-endian words
-    np.testing.assert_array_equal(_core.decode_samples(raw, 4, 2, False, 1, 0, 16, True, "TC", False), [513 - 257j])
+    np.testing.assert_array_equal(
+        _core.decode_samples(raw, _layout(4, 2, False, 1, 0, 16, True, "TC"), False), [513 - 257j]
+    )
     # each encoding of 2-bit fields 00 01 10 11
     byte = np.array([0b00011011], np.uint8)
     for enc, want in {
@@ -201,18 +213,27 @@ def test_decode_samples_binding_directly():
         "SMA": [1, 3, -1, -3],
     }.items():
         np.testing.assert_array_equal(
-            _core.decode_samples(byte, 1, 1, True, 4, 0, 2, False, enc, False).real, want, err_msg=enc
+            _core.decode_samples(byte, _layout(1, 1, True, 4, 0, 2, False, enc), False).real, want, err_msg=enc
         )
-    with pytest.raises(ValueError, match="3 byte\\(s\\) left over"):
-        _core.decode_samples(np.zeros(7, np.uint8), 4, 2, True, 1, 0, 16, True, "TC", False)
-    with pytest.raises(ValueError, match="unknown sample encoding"):
-        _core.decode_samples(raw, 4, 2, True, 1, 0, 16, True, "XX", False)
-    with pytest.raises(ValueError, match="need 40 bits"):
-        _core.decode_samples(raw, 4, 2, True, 1, 8, 16, True, "TC", False)
-    with pytest.raises(ValueError, match="float32"):
-        _core.decode_samples(raw, 4, 2, True, 1, 0, 16, True, "FP", False)
-    with pytest.raises(ValueError, match="contiguous"):
-        _core.decode_samples(np.zeros(16, np.uint8)[::2], 1, 1, True, 1, 0, 8, False, "TC", False)
+    with pytest.raises(InputFileError, match="3 byte\\(s\\) left over"):
+        _core.decode_samples(np.zeros(7, np.uint8), _layout(4, 2, True, 1, 0, 16, True, "TC"), False)
+    with pytest.raises(ConfigurationError, match="unknown sample encoding"):
+        _core.decode_samples(raw, _layout(4, 2, True, 1, 0, 16, True, "XX"), False)
+    with pytest.raises(ConfigurationError, match="need 40 bits"):
+        _core.decode_samples(raw, _layout(4, 2, True, 1, 8, 16, True, "TC"), False)
+    with pytest.raises(ConfigurationError, match="float32"):
+        _core.decode_samples(raw, _layout(4, 2, True, 1, 0, 16, True, "FP"), False)
+    with pytest.raises(ConfigurationError, match="contiguous"):
+        _core.decode_samples(np.zeros(16, np.uint8)[::2], _layout(1, 1, True, 1, 0, 8, False, "TC"), False)
+    with pytest.raises(ConfigurationError, match="missing"):
+        _core.decode_samples(raw, {"chunk_bytes": 4}, False)
+    with pytest.raises(ConfigurationError, match="unknown sample_layout config field"):
+        _core.decode_samples(raw, {**_layout(4, 2, True, 1, 0, 16, True, "TC"), "gain": 2}, False)
+
+
+def test_sample_format_fields_are_the_rust_layout_fields():
+    fields = {f.name for f in dataclasses.fields(SampleFormat)} - {"name"}
+    assert fields == set(_core.config_fields("sample_layout"))
 
 
 # ------------------------------------------------------------------------------------------- errors

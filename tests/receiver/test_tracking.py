@@ -8,6 +8,8 @@ per chip the sampled correlation is flat near its peak and the DLL has a dead zo
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -67,9 +69,27 @@ def _carrier_error(frame, truth):
 def test_config_defaults_are_table_5_1_and_match_rust():
     c = TrackingConfig()
     assert (c.fll_order, c.fll_bandwidth_hz, c.pll_order, c.pll_bandwidth_hz, c.coherent_ms) == (2, 8.0, 3, 15.0, 20)
-    assert c.to_core() == _core.tracking_default_config()
+    assert c.to_core() == _core.default_config("tracking")
     with pytest.raises(ConfigurationError, match="pll_order must be 1 to 3"):
         new_channel(PRN, FS, IF, 0.0, 0.0, TrackingConfig(pll_order=4))
+
+
+def test_python_record_has_the_rust_fields_and_defaults():
+    """The Python TrackingConfig and the Rust one: the same names in the same order and the same
+    defaults, both ways; the binding refuses a key that is not a field."""
+    fields = [f.name for f in dataclasses.fields(TrackingConfig)]
+    assert fields == _core.config_fields("tracking")
+    rust = _core.default_config("tracking")
+    python = TrackingConfig().to_core()
+    assert list(rust) == list(python)
+    for name in fields:
+        assert python[name] == rust[name] and type(python[name]) is type(rust[name]), name
+    with pytest.raises(ConfigurationError, match="unknown tracking config field 'pll_gain'"):
+        _core.TrackingChannel(PRN, FS, IF, 0.0, 0.0, {**python, "pll_gain": 1.0})
+    with pytest.raises(ConfigurationError, match="tracking config pll_order"):
+        _core.TrackingChannel(PRN, FS, IF, 0.0, 0.0, {"pll_order": "three"})
+    with pytest.raises(ConfigurationError, match="dll_discriminator"):
+        _core.TrackingChannel(PRN, FS, IF, 0.0, 0.0, {"dll_discriminator": "magic"})
 
 
 @pytest.mark.parametrize("cn0", [35.0, 42.0, 50.0])

@@ -31,16 +31,15 @@ def test_constant_doppler_path_equals_the_tone_generator():
     path = constant_doppler_track(7, doppler, delay, amplitude, 0.02, carrier_phase_cycles=phase_cycles)
     ours = synthesize([path], FS_HZ, IF_HZ, 0.0, 1, count=90_000)
     tone = _core.synthesize_tone(
-        np.array([7], np.uint8),
-        np.array([doppler]),
-        np.array([delay]),
-        np.array([cn0]),
-        np.array([2 * np.pi * phase_cycles]),
-        np.array([False]),
-        FS_HZ,
-        IF_HZ,
-        0.0,
-        1,
+        {
+            "prn": np.array([7], np.uint8),
+            "doppler_hz": np.array([doppler]),
+            "code_phase_chips": np.array([delay]),
+            "cn0_dbhz": np.array([cn0]),
+            "carrier_phase_rad": np.array([2 * np.pi * phase_cycles]),
+            "with_data": np.array([False]),
+        },
+        {"fs_hz": FS_HZ, "if_hz": IF_HZ, "noise_sigma": 0.0, "seed": 1},
         0,
         90_000,
     )

@@ -345,7 +345,7 @@ mod tests {
         let rate = code_rate_for_doppler(1575.42);
         assert!((rate - CA_CHIP_RATE_CPS * (1.0 + 1e-6)).abs() < 1e-9);
         assert_eq!(samples_per_code_period(5e6), (5000, true));
-        assert_eq!(samples_per_code_period(16.3676e6).1, false);
+        assert!(!samples_per_code_period(16.3676e6).1);
     }
 
     #[test]

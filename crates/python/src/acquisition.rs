@@ -2,75 +2,79 @@
 use indoorgnss_core::acquisition::{self, detection, AcquisitionConfig, SearchSpace};
 use num_complex::Complex32;
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// acquire(samples, fs_hz, if_hz, prn, doppler_center_hz, doppler_halfwidth_hz, code_center_chips,
-/// code_halfwidth_chips, coherent_ms, noncoherent, doppler_step_hz, false_alarm_probability,
-/// keep_surface, threads) -> list of dicts, one per search space (one array element per space in prn to
-/// code_halfwidth_chips; a NaN code centre searches every code delay; a NaN step is 1/(2·T_coh);
-/// threads 0 uses every core).
+use crate::arrays::{check_columns, check_equal_lengths, column};
+use crate::errors::configuration_error;
+use crate::records::with_defaults;
+
+/// The search spaces from their columns (one array element per space).
+fn spaces_from_columns(spaces: &Bound<'_, PyDict>) -> PyResult<Vec<SearchSpace>> {
+    const TABLE: &str = "search space";
+    check_columns(
+        spaces,
+        TABLE,
+        &[
+            "prn",
+            "doppler_center_hz",
+            "doppler_halfwidth_hz",
+            "code_center_chips",
+            "code_halfwidth_chips",
+        ],
+    )?;
+    let prn = column::<u8>(spaces, TABLE, "prn")?;
+    let doppler_center_hz = column::<f64>(spaces, TABLE, "doppler_center_hz")?;
+    let doppler_halfwidth_hz = column::<f64>(spaces, TABLE, "doppler_halfwidth_hz")?;
+    let code_center_chips = column::<f64>(spaces, TABLE, "code_center_chips")?;
+    let code_halfwidth_chips = column::<f64>(spaces, TABLE, "code_halfwidth_chips")?;
+    let n = check_equal_lengths(
+        TABLE,
+        &[
+            ("prn", prn.len()),
+            ("doppler_center_hz", doppler_center_hz.len()),
+            ("doppler_halfwidth_hz", doppler_halfwidth_hz.len()),
+            ("code_center_chips", code_center_chips.len()),
+            ("code_halfwidth_chips", code_halfwidth_chips.len()),
+        ],
+    )?;
+    Ok((0..n)
+        .map(|i| SearchSpace {
+            prn: prn[i],
+            doppler_center_hz: doppler_center_hz[i],
+            doppler_halfwidth_hz: doppler_halfwidth_hz[i],
+            code_center_chips: Some(code_center_chips[i]).filter(|c| !c.is_nan()),
+            code_halfwidth_chips: code_halfwidth_chips[i],
+        })
+        .collect())
+}
+
+/// acquire(samples, fs_hz, if_hz, spaces, config=None) -> list of dicts, one per search space.
+///
+/// `spaces` is a dict of equal-length columns prn (uint8), doppler_center_hz, doppler_halfwidth_hz,
+/// code_center_chips (NaN searches every code delay) and code_halfwidth_chips (float64); `config` a
+/// dict of AcquisitionConfig fields (`config_fields("acquisition")`; missing fields take the
+/// defaults; doppler_step_hz None is 1/(2·T_coh), threads 0 uses every core). Each result dict holds
+/// prn, detected, doppler_hz, code_phase_chips, code_phase_samples, cn0_dbhz, metric, threshold,
+/// noise_floor, effective_noncoherent, cells, doppler_bins_hz (array), samples_per_code and, with
+/// keep_surface, surface (Doppler bins × code delays). The GIL is released during the search.
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (samples, fs_hz, if_hz, spaces, config=None))]
 fn acquire<'py>(
     py: Python<'py>,
     samples: PyReadonlyArray1<'py, Complex32>,
     fs_hz: f64,
     if_hz: f64,
-    prn: PyReadonlyArray1<'py, u8>,
-    doppler_center_hz: PyReadonlyArray1<'py, f64>,
-    doppler_halfwidth_hz: PyReadonlyArray1<'py, f64>,
-    code_center_chips: PyReadonlyArray1<'py, f64>,
-    code_halfwidth_chips: PyReadonlyArray1<'py, f64>,
-    coherent_ms: usize,
-    noncoherent: usize,
-    doppler_step_hz: f64,
-    false_alarm_probability: f64,
-    keep_surface: bool,
-    threads: usize,
+    spaces: &Bound<'py, PyDict>,
+    config: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let n = prn.len()?;
-    let lengths = [
-        doppler_center_hz.len()?,
-        doppler_halfwidth_hz.len()?,
-        code_center_chips.len()?,
-        code_halfwidth_chips.len()?,
-    ];
-    if lengths.iter().any(|&l| l != n) {
-        return Err(PyValueError::new_err(format!(
-            "search-space columns differ in length: {n} PRNs, {lengths:?}"
-        )));
-    }
-    let spaces: Vec<SearchSpace> = (0..n)
-        .map(|i| {
-            let centre = code_center_chips.as_array()[i];
-            SearchSpace {
-                prn: prn.as_array()[i],
-                doppler_center_hz: doppler_center_hz.as_array()[i],
-                doppler_halfwidth_hz: doppler_halfwidth_hz.as_array()[i],
-                code_center_chips: if centre.is_nan() { None } else { Some(centre) },
-                code_halfwidth_chips: code_halfwidth_chips.as_array()[i],
-            }
-        })
-        .collect();
-    let config = AcquisitionConfig {
-        coherent_ms,
-        noncoherent,
-        doppler_step_hz: if doppler_step_hz.is_nan() {
-            None
-        } else {
-            Some(doppler_step_hz)
-        },
-        false_alarm_probability,
-        keep_surface,
-        threads,
-    };
+    let spaces = spaces_from_columns(spaces)?;
+    let config: AcquisitionConfig = with_defaults(config)?;
     let samples = crate::arrays::contiguous(&samples);
     let slice = &samples[..];
     let results = py
         .detach(|| acquisition::acquire(slice, fs_hz, if_hz, &spaces, &config))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        .map_err(configuration_error)?;
     results
         .into_iter()
         .map(|r| {
@@ -108,8 +112,22 @@ fn acquire<'py>(
 /// peak-to-noise-floor metric (Gamma(K,1)/K law of the noise cells, per-cell probability from the
 /// search's false-alarm probability).
 #[pyfunction]
-fn metric_threshold(false_alarm_probability: f64, cells: usize, noncoherent: f64) -> f64 {
-    detection::metric_threshold(false_alarm_probability, cells, noncoherent)
+fn metric_threshold(false_alarm_probability: f64, cells: usize, noncoherent: f64) -> PyResult<f64> {
+    if !(false_alarm_probability > 0.0 && false_alarm_probability < 1.0) {
+        return Err(configuration_error(format!(
+            "the false-alarm probability must be between 0 and 1, not {false_alarm_probability}"
+        )));
+    }
+    if cells == 0 || !(noncoherent > 0.0 && noncoherent.is_finite()) {
+        return Err(configuration_error(format!(
+            "a threshold needs at least one cell and a positive number of non-coherent sums, not {cells} and {noncoherent}"
+        )));
+    }
+    Ok(detection::metric_threshold(
+        false_alarm_probability,
+        cells,
+        noncoherent,
+    ))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,77 +1,19 @@
 //! Bindings of indoorgnss_core::tracking: the `TrackingChannel` class and the loop-design helpers.
 use indoorgnss_core::tracking::loop_filter::{self, CarrierLoopDesign};
-use indoorgnss_core::tracking::{self as core_tracking, DllDiscriminator, TrackingConfig};
+use indoorgnss_core::tracking::{self as core_tracking, TrackingConfig};
 use num_complex::Complex32;
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-fn config_from_dict(d: Option<&Bound<'_, PyDict>>) -> PyResult<TrackingConfig> {
-    let mut c = TrackingConfig::default();
-    let Some(d) = d else { return Ok(c) };
-    for (key, value) in d.iter() {
-        let k: String = key.extract()?;
-        macro_rules! set {
-            ($field:ident) => {
-                c.$field = value.extract().map_err(|_| {
-                    PyValueError::new_err(format!("tracking config {}: wrong type", k))
-                })?
-            };
-        }
-        match k.as_str() {
-            "fll_order" => set!(fll_order),
-            "fll_bandwidth_hz" => set!(fll_bandwidth_hz),
-            "pll_order" => set!(pll_order),
-            "pll_bandwidth_hz" => set!(pll_bandwidth_hz),
-            "dll_order" => set!(dll_order),
-            "dll_bandwidth_hz" => set!(dll_bandwidth_hz),
-            "pullin_fll_bandwidth_hz" => set!(pullin_fll_bandwidth_hz),
-            "fll_assist_bandwidth_hz" => set!(fll_assist_bandwidth_hz),
-            "pullin_dll_bandwidth_hz" => set!(pullin_dll_bandwidth_hz),
-            "pullin_ms" => set!(pullin_ms),
-            "fll_min_ms" => set!(fll_min_ms),
-            "fll_lock_hold_ms" => set!(fll_lock_hold_ms),
-            "fll_timeout_ms" => set!(fll_timeout_ms),
-            "fli_lock_threshold" => set!(fli_lock_threshold),
-            "fli_loss_threshold" => set!(fli_loss_threshold),
-            "pli_lock_threshold" => set!(pli_lock_threshold),
-            "pli_loss_threshold" => set!(pli_loss_threshold),
-            "pll_lock_hold_ms" => set!(pll_lock_hold_ms),
-            "loss_hold_ms" => set!(loss_hold_ms),
-            "cn0_lost_dbhz" => set!(cn0_lost_dbhz),
-            "lost_hold_ms" => set!(lost_hold_ms),
-            "correlator_offset_chips" => set!(correlator_offset_chips),
-            "coherent_ms" => set!(coherent_ms),
-            "bit_sync_bits" => set!(bit_sync_bits),
-            "costas" => set!(costas),
-            "indicator_time_ms" => set!(indicator_time_ms),
-            "cn0_window_ms" => set!(cn0_window_ms),
-            "dll_discriminator" => {
-                let s: String = value.extract()?;
-                c.dll_discriminator = match s.as_str() {
-                    "envelope" => DllDiscriminator::Envelope,
-                    "power" => DllDiscriminator::Power,
-                    _ => {
-                        return Err(PyValueError::new_err(format!(
-                            "dll_discriminator must be 'envelope' or 'power', not {s:?}"
-                        )))
-                    }
-                }
-            }
-            _ => {
-                return Err(PyKeyError::new_err(format!(
-                    "unknown tracking config field {k:?}"
-                )))
-            }
-        }
-    }
-    Ok(c)
-}
+use crate::errors::configuration_error;
+use crate::records::with_defaults;
 
 /// TrackingChannel(prn, fs_hz, if_hz, initial_doppler_hz, initial_code_phase_chips, config=None):
-/// one tracking channel (config: dict of TrackingConfig fields). `process(samples, first_sample_index)`
-/// returns a dict of numpy arrays, one entry per output field, one element per integration.
+/// one tracking channel (config: dict of TrackingConfig fields, see `config_fields("tracking")`;
+/// missing fields take the defaults). `process(samples, first_sample_index)` returns a dict of numpy
+/// arrays, one entry per output field, one element per integration. Bad parameters raise
+/// `indoorgnss.errors.ConfigurationError`.
 #[pyclass(name = "TrackingChannel", module = "indoorgnss._core")]
 struct PyTrackingChannel {
     inner: core_tracking::TrackingChannel,
@@ -89,7 +31,7 @@ impl PyTrackingChannel {
         initial_code_phase_chips: f64,
         config: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let config = config_from_dict(config)?;
+        let config: TrackingConfig = with_defaults(config)?;
         let inner = core_tracking::TrackingChannel::new(
             prn,
             fs_hz,
@@ -98,10 +40,13 @@ impl PyTrackingChannel {
             initial_code_phase_chips,
             config,
         )
-        .map_err(PyValueError::new_err)?;
+        .map_err(configuration_error)?;
         Ok(PyTrackingChannel { inner })
     }
 
+    /// process(samples, first_sample_index) -> dict of arrays, one element per integration completed
+    /// in the complex64 `samples` (stream indices first_sample_index..; blocks must be contiguous).
+    /// The GIL is released while the channel runs.
     fn process<'py>(
         &mut self,
         py: Python<'py>,
@@ -113,7 +58,7 @@ impl PyTrackingChannel {
         let inner = &mut self.inner;
         let records = py
             .detach(|| inner.process(slice, first_sample_index))
-            .map_err(PyValueError::new_err)?;
+            .map_err(configuration_error)?;
         let d = PyDict::new(py);
         macro_rules! column {
             ($name:literal, $f:expr) => {
@@ -149,19 +94,15 @@ impl PyTrackingChannel {
 
     /// reacquire(doppler_hz, code_delay_chips, reference_sample): restart in pull-in from an
     /// (assisted) acquisition made on samples starting at stream index `reference_sample`.
-    fn reacquire(&mut self, doppler_hz: f64, code_delay_chips: f64, reference_sample: u64) {
+    fn reacquire(
+        &mut self,
+        doppler_hz: f64,
+        code_delay_chips: f64,
+        reference_sample: u64,
+    ) -> PyResult<()> {
         self.inner
-            .reacquire(doppler_hz, code_delay_chips, reference_sample);
-    }
-
-    /// predict(sample) -> (code_delay_chips, doppler_hz) at stream index `sample`.
-    fn predict(&self, sample: u64) -> (f64, f64) {
-        self.inner.predict(sample)
-    }
-
-    #[getter]
-    fn prn(&self) -> u8 {
-        self.inner.prn()
+            .reacquire(doppler_hz, code_delay_chips, reference_sample)
+            .map_err(configuration_error)
     }
 
     /// The current state: 0 pull-in, 1 FLL, 2 FLL+PLL, 3 PLL, 4 lost.
@@ -169,86 +110,63 @@ impl PyTrackingChannel {
     fn state(&self) -> u8 {
         self.inner.state() as u8
     }
-
-    #[getter]
-    fn bit_synced(&self) -> bool {
-        self.inner.bit_synced()
-    }
-
-    #[getter]
-    fn doppler_hz(&self) -> f64 {
-        self.inner.doppler_hz()
-    }
 }
 
-/// tracking_default_config() -> dict of the Rust TrackingConfig defaults.
-#[pyfunction]
-fn tracking_default_config(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let c = TrackingConfig::default();
-    let d = PyDict::new(py);
-    d.set_item("fll_order", c.fll_order)?;
-    d.set_item("fll_bandwidth_hz", c.fll_bandwidth_hz)?;
-    d.set_item("pll_order", c.pll_order)?;
-    d.set_item("pll_bandwidth_hz", c.pll_bandwidth_hz)?;
-    d.set_item("dll_order", c.dll_order)?;
-    d.set_item("dll_bandwidth_hz", c.dll_bandwidth_hz)?;
-    d.set_item("fll_assist_bandwidth_hz", c.fll_assist_bandwidth_hz)?;
-    d.set_item("pullin_fll_bandwidth_hz", c.pullin_fll_bandwidth_hz)?;
-    d.set_item("pullin_dll_bandwidth_hz", c.pullin_dll_bandwidth_hz)?;
-    d.set_item("pullin_ms", c.pullin_ms)?;
-    d.set_item("fll_min_ms", c.fll_min_ms)?;
-    d.set_item("fll_lock_hold_ms", c.fll_lock_hold_ms)?;
-    d.set_item("fll_timeout_ms", c.fll_timeout_ms)?;
-    d.set_item("fli_lock_threshold", c.fli_lock_threshold)?;
-    d.set_item("fli_loss_threshold", c.fli_loss_threshold)?;
-    d.set_item("pli_lock_threshold", c.pli_lock_threshold)?;
-    d.set_item("pli_loss_threshold", c.pli_loss_threshold)?;
-    d.set_item("pll_lock_hold_ms", c.pll_lock_hold_ms)?;
-    d.set_item("loss_hold_ms", c.loss_hold_ms)?;
-    d.set_item("cn0_lost_dbhz", c.cn0_lost_dbhz)?;
-    d.set_item("lost_hold_ms", c.lost_hold_ms)?;
-    d.set_item("correlator_offset_chips", c.correlator_offset_chips)?;
-    d.set_item("coherent_ms", c.coherent_ms)?;
-    d.set_item("bit_sync_bits", c.bit_sync_bits)?;
-    d.set_item("costas", c.costas)?;
-    d.set_item("dll_discriminator", "envelope")?;
-    d.set_item("indicator_time_ms", c.indicator_time_ms)?;
-    d.set_item("cn0_window_ms", c.cn0_window_ms)?;
-    Ok(d)
-}
-
-fn design(pll_order: u8, pll_bandwidth_hz: f64) -> CarrierLoopDesign {
-    CarrierLoopDesign {
+/// The carrier loop of a PLL of `pll_order` and `pll_bandwidth_hz` integrating `integration_s`,
+/// checked.
+fn design(pll_order: u8, pll_bandwidth_hz: f64, integration_s: f64) -> PyResult<CarrierLoopDesign> {
+    if !(1..=3).contains(&pll_order) {
+        return Err(configuration_error(format!(
+            "pll_order must be 1 to 3, not {pll_order}"
+        )));
+    }
+    if !(pll_bandwidth_hz > 0.0 && pll_bandwidth_hz.is_finite()) {
+        return Err(configuration_error(format!(
+            "pll_bandwidth_hz must be positive, not {pll_bandwidth_hz}"
+        )));
+    }
+    if !(integration_s > 0.0 && integration_s <= 1.0) {
+        return Err(configuration_error(format!(
+            "integration_s must be in (0, 1] s, not {integration_s}"
+        )));
+    }
+    Ok(CarrierLoopDesign {
         pll_order,
         pll_bn_hz: pll_bandwidth_hz,
         fll_order: 2,
         fll_bn_hz: 0.0,
-    }
-}
-
-/// pll_noise_bandwidth(pll_order, pll_bandwidth_hz, integration_s) -> the measured one-sided noise
-/// bandwidth (Hz) of the discrete closed PLL as the channel runs it (inf when unstable).
-#[pyfunction]
-fn pll_noise_bandwidth(pll_order: u8, pll_bandwidth_hz: f64, integration_s: f64) -> f64 {
-    loop_filter::noise_bandwidth(&design(pll_order, pll_bandwidth_hz), integration_s)
+    })
 }
 
 /// pll_doppler_bandwidth(pll_order, pll_bandwidth_hz, integration_s) -> B_d of thesis Eq 3-6, Hz.
 #[pyfunction]
-fn pll_doppler_bandwidth(pll_order: u8, pll_bandwidth_hz: f64, integration_s: f64) -> f64 {
-    loop_filter::doppler_bandwidth(&design(pll_order, pll_bandwidth_hz), integration_s)
+fn pll_doppler_bandwidth(
+    py: Python<'_>,
+    pll_order: u8,
+    pll_bandwidth_hz: f64,
+    integration_s: f64,
+) -> PyResult<f64> {
+    let design = design(pll_order, pll_bandwidth_hz, integration_s)?;
+    Ok(py.detach(|| loop_filter::doppler_bandwidth(&design, integration_s)))
 }
 
 /// doppler_std_eq_3_5_hz(bd_hz, integration_s, cn0_dbhz) -> thesis Eq 3-5 in Hz.
 #[pyfunction]
-fn doppler_std_eq_3_5_hz(bd_hz: f64, integration_s: f64, cn0_dbhz: f64) -> f64 {
-    loop_filter::doppler_std_eq_3_5_hz(bd_hz, integration_s, cn0_dbhz)
+fn doppler_std_eq_3_5_hz(bd_hz: f64, integration_s: f64, cn0_dbhz: f64) -> PyResult<f64> {
+    if !(bd_hz >= 0.0 && integration_s > 0.0 && bd_hz.is_finite() && integration_s.is_finite()) {
+        return Err(configuration_error(format!(
+            "Eq 3-5 needs a finite B_d ≥ 0 and T > 0, not {bd_hz} Hz and {integration_s} s"
+        )));
+    }
+    Ok(loop_filter::doppler_std_eq_3_5_hz(
+        bd_hz,
+        integration_s,
+        cn0_dbhz,
+    ))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTrackingChannel>()?;
-    m.add_function(wrap_pyfunction!(tracking_default_config, m)?)?;
-    m.add_function(wrap_pyfunction!(pll_noise_bandwidth, m)?)?;
     m.add_function(wrap_pyfunction!(pll_doppler_bandwidth, m)?)?;
     m.add_function(wrap_pyfunction!(doppler_std_eq_3_5_hz, m)?)?;
     Ok(())

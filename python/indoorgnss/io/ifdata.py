@@ -73,19 +73,8 @@ class SampleFormat:
         from indoorgnss import _core
 
         raw = np.ascontiguousarray(raw, dtype=np.uint8).reshape(-1)
-        return _core.decode_samples(
-            raw,
-            self.chunk_bytes,
-            self.word_bytes,
-            self.little_endian,
-            self.samples_per_chunk,
-            self.bit_offset,
-            self.quantization_bits,
-            self.is_complex,
-            self.encoding,
-            bool(conjugate),
-            self.reversed,
-        )
+        layout = {name: getattr(self, name) for name in _core.config_fields("sample_layout")}
+        return _core.decode_samples(raw, layout, bool(conjugate))
 
 
 SAMPLE_FORMATS: dict[str, SampleFormat] = {

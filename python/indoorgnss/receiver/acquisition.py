@@ -213,13 +213,15 @@ def acquire(
             samples,
             float(fs_hz),
             float(if_hz),
-            **_search_columns(windows),
-            coherent_ms=settings.coherent_ms,
-            noncoherent=settings.noncoherent,
-            doppler_step_hz=np.nan if settings.doppler_step_hz is None else settings.doppler_step_hz,
-            false_alarm_probability=settings.false_alarm_probability,
-            keep_surface=keep_surface,
-            threads=int(threads),
+            _search_columns(windows),
+            {
+                "coherent_ms": settings.coherent_ms,
+                "noncoherent": settings.noncoherent,
+                "doppler_step_hz": settings.doppler_step_hz,
+                "false_alarm_probability": settings.false_alarm_probability,
+                "keep_surface": keep_surface,
+                "threads": int(threads),
+            },
         )
     except ValueError as error:
         raise ConfigurationError(str(error)) from None

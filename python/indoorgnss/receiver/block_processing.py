@@ -152,8 +152,10 @@ def grid_false_alarm_threshold(
             values,
             np.ones(count * periods, np.complex64),
             np.tile(times, count),
-            (np.arange(count) * periods).astype(np.uint64),
-            np.full(count, periods, np.uint64),
+            {
+                "first_period": (np.arange(count) * periods).astype(np.uint64),
+                "periods": np.full(count, periods, np.uint64),
+            },
             dopplers,
             int(subblock_periods),
         )
@@ -303,17 +305,17 @@ def correlate_jobs(buffers, first_sample: int, jobs, fs_hz: float, config: Block
     for replica, i, j, streams in jobs:
         end = int(replica.start_sample[j]) if j < len(replica.start_sample) else int(replica.end_sample)
         arguments.append(
-            (
-                replica.prn,
-                replica.start_sample[i:j],
-                replica.code_phase_chips[i:j],
-                replica.code_rate_cps[i:j],
-                replica.carrier_cycles[i:j],
-                replica.carrier_freq_hz[i:j],
-                end,
-                list(streams),
-                float(replica.if_hz),
-            )
+            {
+                "prn": replica.prn,
+                "start_sample": replica.start_sample[i:j],
+                "code_phase_chips": replica.code_phase_chips[i:j],
+                "code_rate_cps": replica.code_rate_cps[i:j],
+                "carrier_cycles": replica.carrier_cycles[i:j],
+                "carrier_freq_hz": replica.carrier_freq_hz[i:j],
+                "end_sample": end,
+                "streams": list(streams),
+                "if_hz": float(replica.if_hz),
+            }
         )
     outs = _core.block_correlate_jobs(
         list(buffers), first_sample, fs_hz, arguments, config.code_span_chips, config.code_step_chips
@@ -483,17 +485,17 @@ def estimate_block_columns(
         np.ascontiguousarray(rover.values),
         wipe,
         mid,
-        first.astype(np.uint64),
-        count.astype(np.uint64),
+        {"first_period": first.astype(np.uint64), "periods": count.astype(np.uint64)},
         dopplers,
         config.subblock_periods,
     )
     stop = first + count
     blocks = np.arange(len(centres))
     # The grid maxima, refined (Rust `find_peak` on each grid), and the parabola's peak value along each axis.
-    f, c, energy, f_frac, c_frac, on_edge = _core.block_find_peaks(grids)
-    f, c = f.astype(np.int64), c.astype(np.int64)
-    peak = energy.copy()
+    peaks = _core.block_find_peaks(grids)
+    f, c = peaks["doppler_index"].astype(np.int64), peaks["code_index"].astype(np.int64)
+    f_frac, c_frac, on_edge = peaks["doppler_fraction"], peaks["code_fraction"], peaks["on_edge"]
+    peak = peaks["energy"].copy()
     for axis_index, size, step in ((f, grids.shape[1], (1, 0)), (c, grids.shape[2], (0, 1))):
         inside = (axis_index > 0) & (axis_index < size - 1)
         b = blocks[inside]
@@ -530,12 +532,12 @@ def estimate_block_columns(
         np.ascontiguousarray(reference.values),
         wipe,
         mid,
-        first.astype(np.uint64),
-        count.astype(np.uint64),
+        {"first_period": first.astype(np.uint64), "periods": count.astype(np.uint64)},
         np.zeros(1),
         config.subblock_periods,
     )
-    _, r, _, _, r_frac, _ = _core.block_find_peaks(profiles)
+    reference_peaks = _core.block_find_peaks(profiles)
+    r, r_frac = reference_peaks["code_index"], reference_peaks["code_fraction"]
     rover_offset = offsets[c] + c_frac * config.code_step_chips
     reference_offset = offsets[r.astype(np.int64)] + r_frac * config.code_step_chips
     differential_doppler = dopplers[f] + f_frac * config.doppler_step_hz

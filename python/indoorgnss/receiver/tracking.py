@@ -110,7 +110,7 @@ def new_channel(
         return _core.TrackingChannel(
             int(prn), float(fs_hz), float(if_hz), float(doppler_hz), float(code_phase_chips), config.to_core()
         )
-    except (ValueError, KeyError) as error:
+    except ConfigurationError as error:
         raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
 
 
@@ -271,7 +271,7 @@ def track(
                         channel.reacquire(result.doppler_hz, result.code_phase_chips, first)
             try:
                 out = channel.process(block, first)
-            except ValueError as error:
+            except ConfigurationError as error:
                 raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
             outputs[prn].append(out)
             locked = np.flatnonzero(np.asarray(out["state"]) == STATE_PLL)

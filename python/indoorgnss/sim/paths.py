@@ -151,22 +151,26 @@ def synthesize(
 
     try:
         return _core.synthesize_paths(
-            column([p.prn for p in paths], np.uint8),
-            column([p.t0_s for p in paths], np.float64),
-            column([p.dt_s for p in paths], np.float64),
-            column([p.code_chips.size for p in paths], np.int64),
-            concat([p.code_chips for p in paths], np.float64),
-            concat([p.carrier_cycles for p in paths], np.float64),
-            concat([p.amplitude for p in paths], np.float32),
-            column([p.bits.size for p in paths], np.int64),
-            concat([p.bits for p in paths], np.int8),
-            column([p.bits_first_index for p in paths], np.int64),
-            column([p.bit_origin_chips for p in paths], np.float64),
-            float(fs_hz),
-            float(if_hz),
-            float(noise_sigma),
-            int(seed),
-            int(stream_id),
+            {
+                "prn": column([p.prn for p in paths], np.uint8),
+                "t0_s": column([p.t0_s for p in paths], np.float64),
+                "dt_s": column([p.dt_s for p in paths], np.float64),
+                "track_lengths": column([p.code_chips.size for p in paths], np.int64),
+                "code_chips": concat([p.code_chips for p in paths], np.float64),
+                "carrier_cycles": concat([p.carrier_cycles for p in paths], np.float64),
+                "amplitude": concat([p.amplitude for p in paths], np.float32),
+                "bits_lengths": column([p.bits.size for p in paths], np.int64),
+                "bits": concat([p.bits for p in paths], np.int8),
+                "bits_first_index": column([p.bits_first_index for p in paths], np.int64),
+                "bit_origin_chips": column([p.bit_origin_chips for p in paths], np.float64),
+            },
+            {
+                "fs_hz": float(fs_hz),
+                "if_hz": float(if_hz),
+                "noise_sigma": float(noise_sigma),
+                "seed": int(seed),
+                "stream_id": int(stream_id),
+            },
             int(first_sample),
             int(count),
         )
@@ -205,5 +209,5 @@ def quantize(
         target = DEFAULT_TARGET_RMS[bits] if target_rms is None else target_rms
         rms = float(np.sqrt(np.mean(np.abs(samples) ** 2))) if input_rms is None else input_rms
         gain = gain_for_rms(rms, target)
-    out, clipped = _core.quantize(samples, float(gain), int(bits))
-    return out, float(clipped)
+    quantized = _core.quantize(samples, float(gain), int(bits))
+    return quantized["samples"], float(quantized["clipped_fraction"])

@@ -56,16 +56,20 @@ def synthesize_test_signal(
         raise ConfigurationError(f"the duration must be positive, not {duration_s} s")
     count = int(round(duration_s * config.fs_hz))
     return _core.synthesize_tone(
-        np.array([s.prn for s in satellites], dtype=np.uint8),
-        np.array([s.doppler_hz for s in satellites], dtype=np.float64),
-        np.array([s.code_phase_chips for s in satellites], dtype=np.float64),
-        np.array([s.cn0_dbhz for s in satellites], dtype=np.float64),
-        np.array([s.carrier_phase_rad for s in satellites], dtype=np.float64),
-        np.array([s.with_data for s in satellites], dtype=bool),
-        float(config.fs_hz),
-        float(config.if_hz),
-        float(config.noise_sigma),
-        int(config.seed),
+        {
+            "prn": np.array([s.prn for s in satellites], dtype=np.uint8),
+            "doppler_hz": np.array([s.doppler_hz for s in satellites], dtype=np.float64),
+            "code_phase_chips": np.array([s.code_phase_chips for s in satellites], dtype=np.float64),
+            "cn0_dbhz": np.array([s.cn0_dbhz for s in satellites], dtype=np.float64),
+            "carrier_phase_rad": np.array([s.carrier_phase_rad for s in satellites], dtype=np.float64),
+            "with_data": np.array([s.with_data for s in satellites], dtype=bool),
+        },
+        {
+            "fs_hz": float(config.fs_hz),
+            "if_hz": float(config.if_hz),
+            "noise_sigma": float(config.noise_sigma),
+            "seed": int(config.seed),
+        },
         int(first_sample),
         count,
     )

@@ -469,7 +469,28 @@ fn evaluate_surface(
     }
 }
 
-fn validate(config: &AcquisitionConfig, spaces: &[SearchSpace]) -> Result<(), AcquisitionError> {
+/// The most Doppler bins × code delays one PRN's surface may hold (a 1-GiB surface of f32).
+const MAX_SURFACE_CELLS: usize = 1 << 28;
+
+/// The highest sampling rate searched, Hz (a 1-ms block is then 10⁶ samples).
+const MAX_FS_HZ: f64 = 1e9;
+
+/// Whether `x` is a number above zero and finite (false for NaN).
+fn positive_finite(x: f64) -> bool {
+    x > 0.0 && x.is_finite()
+}
+
+/// Whether `x` is zero or a finite number above it (false for NaN).
+fn non_negative_finite(x: f64) -> bool {
+    x >= 0.0 && x.is_finite()
+}
+
+fn validate(
+    config: &AcquisitionConfig,
+    fs_hz: f64,
+    if_hz: f64,
+    spaces: &[SearchSpace],
+) -> Result<(), AcquisitionError> {
     let invalid = |message: String| Err(AcquisitionError::InvalidConfig(message));
     if !(1..=10).contains(&config.coherent_ms) {
         return invalid(format!(
@@ -477,10 +498,13 @@ fn validate(config: &AcquisitionConfig, spaces: &[SearchSpace]) -> Result<(), Ac
             config.coherent_ms
         ));
     }
-    if config.noncoherent == 0 {
-        return invalid("at least one non-coherent sum is needed".into());
+    if config.noncoherent == 0 || config.noncoherent > 100_000 {
+        return invalid(format!(
+            "the non-coherent sums must be 1 to 100000, not {}",
+            config.noncoherent
+        ));
     }
-    if !(config.doppler_step() > 0.0) {
+    if !positive_finite(config.doppler_step()) {
         return invalid(format!(
             "the Doppler step must be positive, not {}",
             config.doppler_step()
@@ -492,13 +516,39 @@ fn validate(config: &AcquisitionConfig, spaces: &[SearchSpace]) -> Result<(), Ac
             config.false_alarm_probability
         ));
     }
+    if !(fs_hz > 2.0 * CA_CHIP_RATE_CPS && fs_hz <= MAX_FS_HZ) {
+        return invalid(format!(
+            "the sampling rate {fs_hz} Hz is outside what C/A code acquisition takes (more than 2.046 MHz, at most {MAX_FS_HZ} Hz)"
+        ));
+    }
+    if !if_hz.is_finite() {
+        return invalid(format!("the IF must be finite, not {if_hz} Hz"));
+    }
+    let samples_per_code = samples_per_code_period(fs_hz).0;
     for space in spaces {
         if ca_code(space.prn).is_none() {
             return Err(AcquisitionError::InvalidPrn(space.prn));
         }
-        if !(space.doppler_halfwidth_hz >= 0.0) || !(space.code_halfwidth_chips >= 0.0) {
+        if !non_negative_finite(space.doppler_halfwidth_hz)
+            || !non_negative_finite(space.code_halfwidth_chips)
+        {
             return invalid(format!(
-                "PRN {}: search half-widths must not be negative",
+                "PRN {}: search half-widths must be finite and not negative",
+                space.prn
+            ));
+        }
+        if !space.doppler_center_hz.is_finite()
+            || space.code_center_chips.is_some_and(|c| !c.is_finite())
+        {
+            return invalid(format!(
+                "PRN {}: the window centres must be finite",
+                space.prn
+            ));
+        }
+        let bins = 2.0 * (space.doppler_halfwidth_hz / config.doppler_step()).floor() + 1.0;
+        if bins * samples_per_code as f64 > MAX_SURFACE_CELLS as f64 {
+            return invalid(format!(
+                "PRN {}: {bins} Doppler bins × {samples_per_code} code delays is more than the {MAX_SURFACE_CELLS} cells a search may hold",
                 space.prn
             ));
         }
@@ -515,12 +565,7 @@ pub fn acquire(
     spaces: &[SearchSpace],
     config: &AcquisitionConfig,
 ) -> Result<Vec<AcquisitionResult>, AcquisitionError> {
-    validate(config, spaces)?;
-    if !(fs_hz > 2.0 * CA_CHIP_RATE_CPS) {
-        return Err(AcquisitionError::InvalidConfig(format!(
-            "the sampling rate {fs_hz} Hz is too low for C/A code (more than 2.046 MHz is needed)"
-        )));
-    }
+    validate(config, fs_hz, if_hz, spaces)?;
     let plan = BlockPlan::new(fs_hz, if_hz, config.total_ms());
     let needed = plan.samples_needed();
     if samples.len() < needed {

@@ -154,7 +154,7 @@ pub fn correlate_jobs<T: IqSample>(
     steps_per_side: usize,
     noise_shifts: &[[usize; 2]],
 ) -> Result<Vec<Vec<PeriodCorrelations>>, String> {
-    if !(fs_hz > 0.0) {
+    if !(fs_hz > 0.0 && fs_hz.is_finite()) {
         return Err(format!(
             "the sampling rate must be positive, not {fs_hz} Hz"
         ));

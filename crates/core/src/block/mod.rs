@@ -61,7 +61,7 @@ impl CodeComb {
                 "the code step must be positive, not {step_chips} chips"
             ));
         }
-        if !(span_chips >= 0.0 && span_chips < 1.0) {
+        if !(0.0..1.0).contains(&span_chips) {
             return Err(format!(
                 "the code span must be in [0, 1) chip, not {span_chips} chips"
             ));

@@ -45,7 +45,7 @@ pub fn search_blocks(
     let mut sums: Vec<Complex32> = Vec::new();
     let mut sub_times: Vec<f64> = Vec::new();
     for (b, block) in blocks.iter().enumerate() {
-        let end = block.first_period + block.periods;
+        let end = block.first_period.saturating_add(block.periods);
         if block.periods == 0 || end > periods {
             return Err(format!(
                 "block {b} (periods {}..{end}) is outside the {periods} periods",

@@ -59,10 +59,10 @@ fn direct_correlation(
     let code = ca_code(7).unwrap();
     let step = segment.code_rate_cps / FS;
     let mut direct = num_complex::Complex64::new(0.0, 0.0);
-    for i in first..first + n {
+    for (i, sample) in x.iter().enumerate().skip(first).take(n) {
         let phase = (i as f64 - epoch) * step - delta;
         let chip = phase.floor().rem_euclid(CA_CODE_LENGTH as f64) as usize;
-        let y = num_complex::Complex64::new(x[i].re as f64, x[i].im as f64)
+        let y = num_complex::Complex64::new(sample.re as f64, sample.im as f64)
             * num_complex::Complex64::from_polar(1.0, -std::f64::consts::TAU * cycles(i));
         direct += y * code[chip] as f64;
     }

@@ -64,6 +64,33 @@ pub fn synthesize(
     first_sample: u64,
     count: usize,
 ) -> Result<Vec<Complex32>, String> {
+    if !(config.fs_hz > 0.0 && config.fs_hz.is_finite()) {
+        return Err(format!(
+            "the sampling rate must be positive, not {} Hz",
+            config.fs_hz
+        ));
+    }
+    let noise_sigma_valid = config.noise_sigma >= 0.0 && config.noise_sigma.is_finite();
+    if !config.if_hz.is_finite() || !noise_sigma_valid {
+        return Err(format!(
+            "the IF must be finite and the noise sigma not negative (if_hz {}, noise_sigma {})",
+            config.if_hz, config.noise_sigma
+        ));
+    }
+    for sat in satellites {
+        let values = [
+            sat.doppler_hz,
+            sat.code_phase_chips,
+            sat.cn0_dbhz,
+            sat.carrier_phase_rad,
+        ];
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "PRN {}: the Doppler, code phase, C/N0 and carrier phase must be finite, not {values:?}",
+                sat.prn
+            ));
+        }
+    }
     // Without noise, C/N0 refers to the noise density of σ = 1.
     let reference_sigma = if config.noise_sigma > 0.0 {
         config.noise_sigma
@@ -83,7 +110,7 @@ pub fn synthesize(
         for (i, value) in out.iter_mut().enumerate() {
             let n = (first_sample + i as u64) as f64;
             let absolute = first_sample + i as u64;
-            if i == 0 || absolute % PHASOR_RESTART == 0 {
+            if i == 0 || absolute.is_multiple_of(PHASOR_RESTART) {
                 // Restart the rotated phasor exactly at every multiple of PHASOR_RESTART samples
                 // (f64 drift stays below 1e-12 rad) and rotate to this sample, so that a signal made
                 // in pieces equals the signal made at once, bit for bit.

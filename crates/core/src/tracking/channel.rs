@@ -236,17 +236,21 @@ impl TrackingChannel {
         self.doppler_hz
     }
 
-    /// Predicted code delay (chips after `sample` at which a code epoch begins) and Doppler at stream
-    /// sample `sample` (at or after the next unprocessed code period), for an assisted reacquisition.
-    pub fn predict(&self, sample: u64) -> (f64, f64) {
-        let step = self.code_rate_cps / self.fs_hz;
-        let phase = self.code_phase + (sample as f64 - self.pos as f64) * step;
-        ((-phase).rem_euclid(CA_CODE_LENGTH as f64), self.doppler_hz)
-    }
-
     /// Restart from a new (e.g. assisted-acquisition) estimate: Doppler and code delay relative to
     /// stream sample `reference_sample`; the channel returns to pull-in and resynchronizes the bits.
-    pub fn reacquire(&mut self, doppler_hz: f64, code_delay_chips: f64, reference_sample: u64) {
+    /// A Doppler or code delay that is not finite is refused (the channel is left as it was).
+    pub fn reacquire(
+        &mut self,
+        doppler_hz: f64,
+        code_delay_chips: f64,
+        reference_sample: u64,
+    ) -> Result<(), String> {
+        if !doppler_hz.is_finite() || !code_delay_chips.is_finite() {
+            return Err(format!(
+                "PRN {}: a reacquisition needs a finite Doppler and code delay, not {doppler_hz} Hz and {code_delay_chips} chips",
+                self.prn
+            ));
+        }
         self.carrier_filter = CarrierLoopFilter::new(doppler_hz);
         self.code_filter = CodeLoopFilter::default();
         self.doppler_hz = doppler_hz;
@@ -266,6 +270,7 @@ impl TrackingChannel {
         self.nwpr.reset();
         self.m2m4.reset();
         self.cn0_dbhz = f64::NAN;
+        Ok(())
     }
 
     fn reset_integration(&mut self) {
