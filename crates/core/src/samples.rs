@@ -405,8 +405,9 @@ pub fn decode(
     Ok(())
 }
 
-/// The general decoder: any valid layout, bit by field (used when no fast path applies).
-fn decode_generic(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) {
+/// The general decoder: any valid layout (already validated), bit by field, appended to `out`. `decode`
+/// uses it where no fast path applies; public so that the benchmarks can compare the two.
+pub fn decode_generic(raw: &[u8], layout: &SampleLayout, out: &mut Vec<Complex32>) {
     let q = layout.quantization_bits;
     let enc = layout.encoding;
     let n_words = layout.chunk_bytes / layout.word_bytes;
@@ -946,35 +947,6 @@ mod tests {
         );
         for n in SampleLayout::NAMES {
             SampleLayout::from_name(n).unwrap().validate().unwrap();
-        }
-    }
-
-    /// Throughput of the fast paths against the generic decoder:
-    /// `cargo test --release -p indoorgnss-core samples::tests::throughput -- --ignored --nocapture`
-    #[test]
-    #[ignore]
-    fn throughput() {
-        let raw: Vec<u8> = (0..16_000_000u32)
-            .map(|i| (i.wrapping_mul(2654435761) >> 24) as u8)
-            .collect();
-        for name in SampleLayout::NAMES {
-            let l = SampleLayout::from_name(name).unwrap();
-            let mut out = Vec::with_capacity(raw.len() * 8);
-            decode(&raw, &l, false, &mut out).unwrap(); // touch the output memory once
-            out.clear();
-            let t = std::time::Instant::now();
-            decode(&raw, &l, false, &mut out).unwrap();
-            let fast = t.elapsed().as_secs_f64();
-            out.clear();
-            let t = std::time::Instant::now();
-            decode_generic(&raw, &l, &mut out);
-            let slow = t.elapsed().as_secs_f64();
-            println!(
-                "{name:>10}: fast {:7.1} Msample/s, generic {:7.1} Msample/s, ratio {:.1}",
-                out.len() as f64 / fast / 1e6,
-                out.len() as f64 / slow / 1e6,
-                slow / fast
-            );
         }
     }
 }

@@ -310,12 +310,12 @@ fn block_find_peaks<'py>(
     Ok(result)
 }
 
-/// block_quiet_shifts(prn) -> uint64 array of the two code delays (chips) of the noise correlators
-/// of `prn`.
+/// block_quiet_shifts(prn) -> int64 array of the two code delays (whole chips) of the noise
+/// correlators of `prn`.
 #[pyfunction]
-fn block_quiet_shifts(py: Python<'_>, prn: u8) -> PyResult<Bound<'_, PyArray1<u64>>> {
+fn block_quiet_shifts(py: Python<'_>, prn: u8) -> PyResult<Bound<'_, PyArray1<i64>>> {
     let shifts = quiet_shifts(prn).map_err(configuration_error)?;
-    Ok(shifts.map(|s| s as u64).to_vec().into_pyarray(py))
+    Ok(shifts.map(|s| s as i64).to_vec().into_pyarray(py))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

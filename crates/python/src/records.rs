@@ -84,8 +84,9 @@ pub fn refuse_unknown<R: BoundaryRecord>(dict: &Bound<'_, PyDict>) -> PyResult<(
             .is_ok_and(|k| R::FIELDS.contains(&k.as_str()));
         if !known {
             return Err(configuration_error(format!(
-                "unknown {} config field {key}: the fields are {}",
+                "unknown {} config field {}: the fields are {}",
                 R::NAME,
+                key.repr()?,
                 R::FIELDS.join(", ")
             )));
         }

@@ -295,47 +295,6 @@ fn the_parabola_vertex_is_exact_for_a_parabola() {
 }
 
 #[test]
-#[ignore]
-fn timing_of_the_bank() {
-    let n: usize = std::env::var("BANK_N")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(5_000_000);
-    let x = synthesize(
-        &[satellite(1234.5, 321.37, 45.0, 0.3)],
-        &ToneSignalConfig {
-            fs_hz: FS,
-            if_hz: IF,
-            noise_sigma: 1.0,
-            seed: 9,
-        },
-        0,
-        n,
-    )
-    .unwrap();
-    let comb = CodeComb::new(7, 0.24, 0.02).unwrap();
-    let seg = [replica(1234.5, 321.37)];
-    let mut scratch = Vec::new();
-    for _ in 0..3 {
-        let t = std::time::Instant::now();
-        for chunk in x.chunks(5000) {
-            crate::replica::wipe_carrier(chunk, 0.1, 0.0843, &mut scratch);
-        }
-        let wipe = t.elapsed().as_secs_f64();
-        let t = std::time::Instant::now();
-        let out = correlate_periods(&[&x], 0, FS, IF, 7, &seg, n as u64, &comb)
-            .unwrap()
-            .remove(0);
-        let bank = t.elapsed().as_secs_f64();
-        let t = std::time::Instant::now();
-        correlate_periods(&[&x, &x], 0, FS, IF, 7, &seg, n as u64, &comb).unwrap();
-        let both = t.elapsed().as_secs_f64();
-        eprintln!("wipe {:.2} ns/sample, bank {:.2} ns/sample ({} periods), two streams {:.2} ns/sample of each",
-                  wipe / n as f64 * 1e9, bank / n as f64 * 1e9, out.samples.len(), both / n as f64 * 1e9);
-    }
-}
-
-#[test]
 fn streams_processed_together_equal_streams_processed_alone() {
     let cfg = |seed| ToneSignalConfig {
         fs_hz: FS,
@@ -464,53 +423,4 @@ fn streams_of_different_ifs_in_one_call_equal_each_stream_alone() {
         ..seg_a[0]
     }];
     assert!(correlate_periods(&[&a], 0, FS, IF, 7, &far, 30_000, &comb).is_err());
-}
-
-#[test]
-#[ignore]
-fn timing_of_nine_satellites() {
-    use super::bank::{correlate_jobs, Job};
-    let n: usize = 1_250_000;
-    let cfg = |seed| ToneSignalConfig {
-        fs_hz: FS,
-        if_hz: IF,
-        noise_sigma: 1.0,
-        seed,
-    };
-    let a = synthesize(&[satellite(1234.5, 321.37, 45.0, 0.3)], &cfg(1), 0, n).unwrap();
-    let b = synthesize(&[satellite(1234.5, 321.57, 35.0, 0.3)], &cfg(2), 0, n).unwrap();
-    let prns = [3u8, 4, 7, 10, 11, 14, 19, 22, 23];
-    let segs: Vec<[ReplicaSegment; 1]> = prns
-        .iter()
-        .enumerate()
-        .map(|(i, _)| [replica(-3000.0 + 700.0 * i as f64, 100.0 * i as f64 + 0.3)])
-        .collect();
-    let combs: Vec<CodeComb> = prns
-        .iter()
-        .map(|&p| CodeComb::new(p, 0.24, 0.02).unwrap())
-        .collect();
-    for _ in 0..3 {
-        let t = std::time::Instant::now();
-        for (k, &prn) in prns.iter().enumerate() {
-            correlate_periods(&[&a, &b], 0, FS, IF, prn, &segs[k], n as u64, &combs[k]).unwrap();
-        }
-        let one_by_one = t.elapsed().as_secs_f64();
-        let jobs: Vec<Job> = prns
-            .iter()
-            .enumerate()
-            .map(|(k, &prn)| Job {
-                prn,
-                segments: &segs[k],
-                end_sample: n as u64,
-                streams: vec![0, 1],
-                if_hz: IF,
-            })
-            .collect();
-        let shifts: Vec<[usize; 2]> = combs.iter().map(|c| c.noise_shifts).collect();
-        let t = std::time::Instant::now();
-        correlate_jobs(&[&a, &b], 0, FS, &jobs, 0.02, 12, &shifts).unwrap();
-        let together = t.elapsed().as_secs_f64();
-        let per = |s: f64| s / (prns.len() * n) as f64 * 1e9;
-        eprintln!("nine satellites, two streams: one by one {:.2} ns, together {:.2} ns per sample and satellite (both streams)", per(one_by_one), per(together));
-    }
 }

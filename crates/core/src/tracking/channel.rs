@@ -85,6 +85,49 @@ struct Correlation {
     late: Complex64,
 }
 
+/// Early, prompt and late correlations of the carrier-wiped `samples` with the code table `code`
+/// (the code padded by PAD chips), from the 32.32 fixed-point code phase `phase` (PAD included)
+/// advancing `step_fx` a sample, the early and late replicas `offset_fx` either side; returns the
+/// three sums and the phase after the last sample.
+///
+/// The six accumulators are separate f32 locals, so that the loop keeps them in registers whatever
+/// the surrounding code (an accumulator array indexed in the loop may be spilled to the stack, which
+/// halves the speed); each is summed in sample order, as a plain `+=` loop would.
+#[inline(always)]
+fn early_prompt_late(
+    samples: &[Complex32],
+    code: &[f32; CODE_TABLE],
+    mut phase: u64,
+    step_fx: u64,
+    offset_fx: u64,
+) -> ([Complex32; 3], u64) {
+    const MASK: usize = CODE_TABLE - 1;
+    let (mut early_re, mut early_im) = (0f32, 0f32);
+    let (mut prompt_re, mut prompt_im) = (0f32, 0f32);
+    let (mut late_re, mut late_im) = (0f32, 0f32);
+    for &x in samples {
+        // Indices stay below 1023 + 2·PAD + 1 < CODE_TABLE; the mask only removes the checks.
+        let prompt = code[(phase >> 32) as usize & MASK];
+        let early = code[((phase + offset_fx) >> 32) as usize & MASK];
+        let late = code[((phase - offset_fx) >> 32) as usize & MASK];
+        prompt_re += x.re * prompt;
+        prompt_im += x.im * prompt;
+        early_re += x.re * early;
+        early_im += x.im * early;
+        late_re += x.re * late;
+        late_im += x.im * late;
+        phase += step_fx;
+    }
+    (
+        [
+            Complex32::new(early_re, early_im),
+            Complex32::new(prompt_re, prompt_im),
+            Complex32::new(late_re, late_im),
+        ],
+        phase,
+    )
+}
+
 /// A tracking channel for one PRN.
 pub struct TrackingChannel {
     prn: u8,
@@ -380,9 +423,10 @@ impl TrackingChannel {
         Ok(out)
     }
 
-    /// Early, prompt (two halves) and late correlations of one code period, `samples`: first the carrier wipe-off into a scratch buffer (four interleaved
-    /// phasors so that the rotations do not form one long dependency chain), then the code replicas
-    /// from the 32.32 fixed-point code NCO.
+    /// Early, prompt (two halves) and late correlations of one code period, `samples`: first the
+    /// carrier wipe-off into a scratch buffer (four interleaved phasors so that the rotations do not
+    /// form one long dependency chain), then the code replicas from the 32.32 fixed-point code NCO
+    /// ([`early_prompt_late`] on each half).
     fn correlate(
         &self,
         samples: &[Complex32],
@@ -398,37 +442,20 @@ impl TrackingChannel {
             (self.if_hz + self.doppler_hz) / self.fs_hz,
             scratch,
         );
-        let mut phase = ((self.code_phase + PAD as f64) * FRAC) as u64;
+        let phase = ((self.code_phase + PAD as f64) * FRAC) as u64;
         let step_fx = (step * FRAC).round() as u64;
         let offset = (self.config.correlator_offset_chips * FRAC).round() as u64;
-        let code: &[f32; CODE_TABLE] = &self.code;
-        const MASK: usize = CODE_TABLE - 1;
         let half = n / 2;
-        let mut sums = [[Complex32::new(0.0, 0.0); 3]; 2];
-        for (h, range) in [(0usize, 0..half), (1usize, half..n)] {
-            let (mut e, mut p, mut l) = (
-                Complex32::new(0.0, 0.0),
-                Complex32::new(0.0, 0.0),
-                Complex32::new(0.0, 0.0),
-            );
-            for &bb in &scratch[range] {
-                // Indices stay below 1023 + 2·PAD + 1 < CODE_TABLE; the mask only removes the checks.
-                let ci = code[(phase >> 32) as usize & MASK];
-                let ce = code[((phase + offset) >> 32) as usize & MASK];
-                let cl = code[((phase - offset) >> 32) as usize & MASK];
-                p += bb * ci;
-                e += bb * ce;
-                l += bb * cl;
-                phase += step_fx;
-            }
-            sums[h] = [e, p, l];
-        }
+        let ([early_1, prompt_1, late_1], phase) =
+            early_prompt_late(&scratch[..half], &self.code, phase, step_fx, offset);
+        let ([early_2, prompt_2, late_2], _) =
+            early_prompt_late(&scratch[half..n], &self.code, phase, step_fx, offset);
         let c = |z: Complex32| Complex64::new(z.re as f64, z.im as f64);
         Correlation {
-            early: c(sums[0][0] + sums[1][0]),
-            first_half: c(sums[0][1]),
-            second_half: c(sums[1][1]),
-            late: c(sums[0][2] + sums[1][2]),
+            early: c(early_1 + early_2),
+            first_half: c(prompt_1),
+            second_half: c(prompt_2),
+            late: c(late_1 + late_2),
         }
     }
 
@@ -723,50 +750,5 @@ mod tests {
             TrackingChannel::new(5, 2.046e6, 0.0, 0.0, 0.0, TrackingConfig::default()).unwrap();
         ch.process(&[Complex32::new(0.0, 0.0); 100], 0).unwrap();
         assert!(ch.process(&[Complex32::new(0.0, 0.0); 100], 50).is_err());
-    }
-}
-
-#[cfg(test)]
-mod speed {
-    use super::*;
-    use crate::synth::tone::{synthesize, ToneSatellite, ToneSignalConfig};
-
-    /// `cargo test --release -p indoorgnss-core tracking_speed -- --ignored --nocapture`
-    #[test]
-    #[ignore]
-    fn tracking_speed() {
-        let fs = 5e6;
-        let sat = ToneSatellite {
-            prn: 3,
-            doppler_hz: 1500.0,
-            code_phase_chips: 100.0,
-            cn0_dbhz: 45.0,
-            carrier_phase_rad: 0.0,
-            with_data: true,
-        };
-        let cfg = ToneSignalConfig {
-            fs_hz: fs,
-            if_hz: 0.42e6,
-            noise_sigma: 1.0,
-            seed: 1,
-        };
-        let x = synthesize(&[sat], &cfg, 0, 5_000_000).unwrap();
-        let mut best = f64::INFINITY;
-        for _ in 0..5 {
-            let mut ch =
-                TrackingChannel::new(3, fs, 0.42e6, 1510.0, 100.1, TrackingConfig::default())
-                    .unwrap();
-            let t = std::time::Instant::now();
-            for (i, block) in x.chunks(500_000).enumerate() {
-                ch.process(block, (i * 500_000) as u64).unwrap();
-            }
-            best = best.min(t.elapsed().as_secs_f64());
-        }
-        println!(
-            "one channel, 1 s at 5 MHz: {:.1} ms ({:.2} ns/sample); 10 channels: {:.1}x real time",
-            best * 1e3,
-            best / 5e6 * 1e9,
-            1.0 / (10.0 * best)
-        );
     }
 }
