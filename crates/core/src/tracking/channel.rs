@@ -18,7 +18,7 @@ use super::discriminators::{
 use super::lock::{M2m4Estimator, NwprEstimator, Smoothed};
 use super::loop_filter::{CarrierLoopDesign, CarrierLoopFilter, CodeLoopFilter};
 use super::state_machine::{
-    default_table, FreqDiscriminator, Indicators, StateMachine, TrackState,
+    default_table, FreqDiscriminator, Indicators, StateMachine, StateRow, TrackState,
 };
 use super::{DllDiscriminator, TrackingConfig};
 use crate::codes::ca_code;
@@ -78,6 +78,7 @@ fn ratio(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The correlations of one code period.
 struct Correlation {
     early: Complex64,
     first_half: Complex64,
@@ -126,6 +127,21 @@ fn early_prompt_late(
         ],
         phase,
     )
+}
+
+/// The discriminator outputs of one integration.
+struct Discriminators {
+    phase_cycles: f64,
+    freq_hz: f64,
+    code_chips: f64,
+}
+
+/// The lock indicators of one integration, as smoothed and divided by their SNR factors.
+struct LockIndicators {
+    pli: f64,
+    fli: f64,
+    pli_compensated: f64,
+    fli_compensated: f64,
 }
 
 /// A tracking channel for one PRN.
@@ -462,51 +478,68 @@ impl TrackingChannel {
     /// Account for one code period; returns a record when it ends an integration.
     fn code_period(&mut self, corr: Correlation, n: u64, step: f64) -> Option<EpochOutput> {
         let k = self.ms_count;
-        // Advance the NCOs to the next period.
+        self.advance_ncos(n, step);
+        let prompt = corr.first_half + corr.second_half;
+        let lost = self.machine.state() == TrackState::Lost;
+        if self.machine.row().bit_sync && !self.bit_synced {
+            self.bit_sync_step(k, prompt);
+        }
+        self.prev_ms_prompt = Some(prompt);
+        self.feed_cn0_estimators(k, prompt);
+        if self.integrate(&corr, prompt, k, n) {
+            Some(self.end_integration(lost))
+        } else {
+            None
+        }
+    }
+
+    /// Advance the NCOs over the `n` samples of a code period to the next one.
+    fn advance_ncos(&mut self, n: u64, step: f64) {
         self.carrier_cycles += self.doppler_hz * n as f64 / self.fs_hz;
         self.code_phase += n as f64 * step - CA_CODE_LENGTH as f64;
         self.pos += n;
         self.ms_count += 1;
-        let prompt = corr.first_half + corr.second_half;
-        let row_bit_sync = self.machine.row().bit_sync;
-        let long = self.machine.row().long_integration;
-        let lost = self.machine.state() == TrackState::Lost;
+    }
 
-        // Bit synchronization: histogram of sign changes between successive 1-ms prompts.
-        if row_bit_sync && !self.bit_synced {
-            if let Some(prev) = self.prev_ms_prompt {
-                if (prev.conj() * prompt).re < 0.0 {
-                    self.histogram[(k % CODE_PERIODS_PER_BIT as u64) as usize] += 1;
-                }
-                self.histogram_ms += 1;
+    /// Bit synchronization: the histogram of sign changes between successive 1-ms prompts (period
+    /// `k`), decided after `bit_sync_bits` bits: the bin of most changes is the bit edge when it holds
+    /// at least 5 and twice the runner-up.
+    fn bit_sync_step(&mut self, k: u64, prompt: Complex64) {
+        if let Some(prev) = self.prev_ms_prompt {
+            if (prev.conj() * prompt).re < 0.0 {
+                self.histogram[(k % CODE_PERIODS_PER_BIT as u64) as usize] += 1;
             }
-            if self.histogram_ms >= self.config.bit_sync_bits * CODE_PERIODS_PER_BIT as u32 {
-                let (best, &count) = self
-                    .histogram
-                    .iter()
-                    .enumerate()
-                    .max_by_key(|(_, c)| **c)
-                    .unwrap();
-                let second = self
-                    .histogram
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != best)
-                    .map(|(_, c)| *c)
-                    .max()
-                    .unwrap_or(0);
-                if count >= 5 && count >= 2 * second.max(1) {
-                    self.bit_synced = true;
-                    self.bit_edge = best as u64;
-                    self.nwpr.reset();
-                }
-                self.histogram = [0; CODE_PERIODS_PER_BIT];
-                self.histogram_ms = 0;
-            }
+            self.histogram_ms += 1;
         }
-        self.prev_ms_prompt = Some(prompt);
+        if self.histogram_ms < self.config.bit_sync_bits * CODE_PERIODS_PER_BIT as u32 {
+            return;
+        }
+        let (best, &count) = self
+            .histogram
+            .iter()
+            .enumerate()
+            .max_by_key(|(_, c)| **c)
+            .expect("the histogram has 20 bins");
+        let second = self
+            .histogram
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != best)
+            .map(|(_, c)| *c)
+            .max()
+            .unwrap_or(0);
+        if count >= 5 && count >= 2 * second.max(1) {
+            self.bit_synced = true;
+            self.bit_edge = best as u64;
+            self.nwpr.reset();
+        }
+        self.histogram = [0; CODE_PERIODS_PER_BIT];
+        self.histogram_ms = 0;
+    }
 
-        // C/N0 estimators on 1-ms prompts: NWPR on bit-aligned blocks once synchronized, M2M4 always.
+    /// The C/N0 estimators on the 1-ms prompt of period `k`: NWPR on bit-aligned blocks once
+    /// synchronized, M2M4 always.
+    fn feed_cn0_estimators(&mut self, k: u64, prompt: Complex64) {
         self.m2m4.push(prompt);
         if self.bit_synced {
             if (k + CODE_PERIODS_PER_BIT as u64 - self.bit_edge)
@@ -516,9 +549,14 @@ impl TrackingChannel {
             }
             self.nwpr.push(prompt);
         }
+    }
 
-        // Integration.
+    /// Add code period `k` (`n` samples) to the integration in progress, which starts with a length
+    /// of 1 ms, or `coherent_ms` at a bit-aligned period once synchronized in a state that allows
+    /// long integrations; returns whether the integration is complete.
+    fn integrate(&mut self, corr: &Correlation, prompt: Complex64, k: u64, n: u64) -> bool {
         if self.acc_ms == 0 {
+            let long = self.machine.row().long_integration;
             let kk = self.config.coherent_ms as u64;
             self.acc_target =
                 if long && self.bit_synced && (k + 20 * kk - self.bit_edge).is_multiple_of(kk) {
@@ -535,110 +573,40 @@ impl TrackingChannel {
         self.acc_second = corr.second_half;
         self.acc_ms += 1;
         self.acc_samples += n;
-        if self.acc_ms < self.acc_target {
-            return None;
-        }
+        self.acc_ms >= self.acc_target
+    }
 
-        // End of integration: discriminators, indicators, loops, state machine.
+    /// The end of an integration: discriminators, lock metrics, loops (unless `lost`), C/N0, state
+    /// machine, and the record.
+    fn end_integration(&mut self, lost: bool) -> EpochOutput {
         let t = self.acc_samples as f64 / self.fs_hz;
-        let p = self.acc_p;
-        let (e, l) = (self.acc_e, self.acc_l);
+        let (p, e, l) = (self.acc_p, self.acc_e, self.acc_l);
         let row = self.machine.row().clone();
-        let phase_error = if self.config.costas {
-            costas_atan(p)
-        } else {
-            phase_atan2(p)
-        };
+        // The previous prompt, where it integrated as long as this one (the inter-epoch
+        // frequency discriminator and the FLI compare prompts of the same length).
         let same_length_prev = self
             .prev_prompt
             .filter(|(_, len)| *len == self.acc_target)
             .map(|(q, _)| q);
-        let freq_error = match row.freq_discriminator {
-            FreqDiscriminator::None => 0.0,
-            FreqDiscriminator::IntraEpochAtan2 => {
-                freq_atan2(self.acc_first, self.acc_second, t / 2.0)
-            }
-            FreqDiscriminator::InterEpochAtan => {
-                same_length_prev.map_or(0.0, |q| freq_atan(q, p, t))
-            }
-        };
-        let alpha = (t * 1e3 / self.config.indicator_time_ms).min(1.0);
-        // A new integration length restarts the smoothing (the powers scale with T²).
-        let restart = self
-            .prev_prompt
-            .is_some_and(|(_, len)| len != self.acc_target);
-        for s in [&mut self.nbd, &mut self.nbp, &mut self.fld, &mut self.flp] {
-            s.alpha = if restart { 1.0 } else { alpha };
-        }
-        self.fli_restart |= restart;
-        self.nbd.update(p.re * p.re - p.im * p.im);
-        self.nbp.update(p.norm_sqr());
-        if let Some(q) = same_length_prev {
-            if self.fli_restart {
-                self.fld.alpha = 1.0;
-                self.flp.alpha = 1.0;
-                self.fli_restart = false;
-            }
-            let z = q.conj() * p;
-            self.fld.update(z.re * z.re - z.im * z.im);
-            self.flp.update(z.norm_sqr());
-        }
-        let d = self.config.correlator_offset_chips;
-        let code_error = match self.config.dll_discriminator {
-            DllDiscriminator::Envelope => dll_envelope(e, l, d),
-            DllDiscriminator::Power => dll_power(e, l, d),
-        };
+        let errors = self.discriminators(&row, t, same_length_prev);
+        self.smooth_lock_metrics(p, t, same_length_prev);
         if !lost {
-            if let Some((order, bn)) = row.dll {
-                self.dll_correction_cps = self.code_filter.update(order, bn, code_error, t);
-            }
-            if row.fll.is_some() || row.pll.is_some() {
-                let design = CarrierLoopDesign {
-                    pll_order: row.pll.map_or(self.config.pll_order, |x| x.0),
-                    pll_bn_hz: row.pll.map_or(0.0, |x| x.1),
-                    fll_order: row.fll.map_or(self.config.fll_order, |x| x.0),
-                    fll_bn_hz: row.fll.map_or(0.0, |x| x.1),
-                };
-                self.doppler_hz = self
-                    .carrier_filter
-                    .update(&design, phase_error, freq_error, t);
-            }
-            self.code_rate_cps = CA_CHIP_RATE_CPS * (1.0 + self.doppler_hz / L1_FREQUENCY_HZ)
-                + self.dll_correction_cps;
+            self.update_loops(&row, &errors, t);
         }
-        // NWPR needs phase coherence over its 20-ms blocks: only in the PLL state (M2M4 otherwise).
-        self.cn0_dbhz =
-            if self.bit_synced && row.state == TrackState::Pll && self.nwpr.blocks() >= 5 {
-                self.nwpr.cn0_dbhz()
-            } else if self.m2m4.len() >= 20 {
-                self.m2m4.cn0_dbhz()
-            } else {
-                f64::NAN
-            };
-        let pli = ratio(self.nbd.value, self.nbp.value);
-        let fli = ratio(self.fld.value, self.flp.value);
-        // SNR-compensated indicators for the state machine: E[I²−Q²]/E[I²+Q²] = cos 2φ·s/(1+s) and
-        // the FLI ratio carries (s/(1+s))², with s the prompt SNR from the C/N0 estimate, so that
-        // one threshold means the same phase (frequency) error at every C/N0 and integration time.
-        let (pli_c, fli_c) = if self.cn0_dbhz.is_finite() {
-            let snr = 10f64.powf(self.cn0_dbhz / 10.0) * t;
-            let g = (1.0 + snr) / snr.max(1e-6);
-            ((pli * g).clamp(-1.0, 1.0), (fli * g * g).clamp(-1.0, 1.0))
-        } else {
-            (pli, fli)
-        };
-        let indicators = Indicators {
-            pli: pli_c,
-            fli: fli_c,
-            cn0_dbhz: if self.cn0_dbhz.is_nan() {
-                99.0
-            } else {
-                self.cn0_dbhz
-            },
-        };
+        self.cn0_dbhz = self.cn0_estimate(&row);
+        let lock = self.lock_indicators(t);
         let integration_ms = self.acc_target;
         let state_before = self.machine.state();
         if !lost {
+            let indicators = Indicators {
+                pli: lock.pli_compensated,
+                fli: lock.fli_compensated,
+                cn0_dbhz: if self.cn0_dbhz.is_nan() {
+                    99.0
+                } else {
+                    self.cn0_dbhz
+                },
+            };
             self.machine.step(&indicators, integration_ms);
         }
         self.prev_prompt = Some((p, self.acc_target));
@@ -652,21 +620,135 @@ impl TrackingChannel {
             prompt_q: p.im,
             early_power: e.norm_sqr(),
             late_power: l.norm_sqr(),
-            pli,
-            fli,
-            pli_compensated: pli_c,
-            fli_compensated: fli_c,
+            pli: lock.pli,
+            fli: lock.fli,
+            pli_compensated: lock.pli_compensated,
+            fli_compensated: lock.fli_compensated,
             cn0_dbhz: self.cn0_dbhz,
             state: state_before,
             bit_sync: self.bit_synced,
             integration_ms,
             ms_index: self.acc_first_ms,
-            phase_error_cycles: phase_error,
-            freq_error_hz: freq_error,
-            code_error_chips: code_error,
+            phase_error_cycles: errors.phase_cycles,
+            freq_error_hz: errors.freq_hz,
+            code_error_chips: errors.code_chips,
         };
         self.reset_integration();
-        Some(record)
+        record
+    }
+
+    /// The phase, frequency and code discriminators of the integration that ends (length `t` s),
+    /// with the state's frequency discriminator; `previous` is the last prompt of the same length.
+    fn discriminators(
+        &self,
+        row: &StateRow,
+        t: f64,
+        previous: Option<Complex64>,
+    ) -> Discriminators {
+        let p = self.acc_p;
+        let phase_cycles = if self.config.costas {
+            costas_atan(p)
+        } else {
+            phase_atan2(p)
+        };
+        let freq_hz = match row.freq_discriminator {
+            FreqDiscriminator::None => 0.0,
+            FreqDiscriminator::IntraEpochAtan2 => {
+                freq_atan2(self.acc_first, self.acc_second, t / 2.0)
+            }
+            FreqDiscriminator::InterEpochAtan => previous.map_or(0.0, |q| freq_atan(q, p, t)),
+        };
+        let d = self.config.correlator_offset_chips;
+        let code_chips = match self.config.dll_discriminator {
+            DllDiscriminator::Envelope => dll_envelope(self.acc_e, self.acc_l, d),
+            DllDiscriminator::Power => dll_power(self.acc_e, self.acc_l, d),
+        };
+        Discriminators {
+            phase_cycles,
+            freq_hz,
+            code_chips,
+        }
+    }
+
+    /// Update the smoothed lock metrics with prompt `p` of `t` s (and the previous prompt of the
+    /// same length, for the FLI); a new integration length restarts the smoothing (the powers scale
+    /// with T²).
+    fn smooth_lock_metrics(&mut self, p: Complex64, t: f64, previous: Option<Complex64>) {
+        let alpha = (t * 1e3 / self.config.indicator_time_ms).min(1.0);
+        let restart = self
+            .prev_prompt
+            .is_some_and(|(_, len)| len != self.acc_target);
+        for s in [&mut self.nbd, &mut self.nbp, &mut self.fld, &mut self.flp] {
+            s.alpha = if restart { 1.0 } else { alpha };
+        }
+        self.fli_restart |= restart;
+        self.nbd.update(p.re * p.re - p.im * p.im);
+        self.nbp.update(p.norm_sqr());
+        if let Some(q) = previous {
+            if self.fli_restart {
+                self.fld.alpha = 1.0;
+                self.flp.alpha = 1.0;
+                self.fli_restart = false;
+            }
+            let z = q.conj() * p;
+            self.fld.update(z.re * z.re - z.im * z.im);
+            self.flp.update(z.norm_sqr());
+        }
+    }
+
+    /// The loop update of the state `row` from the discriminator outputs of `t` s: the DLL's code
+    /// rate correction, the FLL/PLL's carrier NCO, and the carrier-aided code NCO.
+    fn update_loops(&mut self, row: &StateRow, errors: &Discriminators, t: f64) {
+        if let Some((order, bn)) = row.dll {
+            self.dll_correction_cps = self.code_filter.update(order, bn, errors.code_chips, t);
+        }
+        if row.fll.is_some() || row.pll.is_some() {
+            let design = CarrierLoopDesign {
+                pll_order: row.pll.map_or(self.config.pll_order, |x| x.0),
+                pll_bn_hz: row.pll.map_or(0.0, |x| x.1),
+                fll_order: row.fll.map_or(self.config.fll_order, |x| x.0),
+                fll_bn_hz: row.fll.map_or(0.0, |x| x.1),
+            };
+            self.doppler_hz =
+                self.carrier_filter
+                    .update(&design, errors.phase_cycles, errors.freq_hz, t);
+        }
+        self.code_rate_cps =
+            CA_CHIP_RATE_CPS * (1.0 + self.doppler_hz / L1_FREQUENCY_HZ) + self.dll_correction_cps;
+    }
+
+    /// The C/N0 estimate, dB-Hz: NWPR needs phase coherence over its 20-ms blocks, so only in the PLL
+    /// state (after 5 blocks); M2M4 otherwise (after 20 prompts); NaN before.
+    fn cn0_estimate(&self, row: &StateRow) -> f64 {
+        if self.bit_synced && row.state == TrackState::Pll && self.nwpr.blocks() >= 5 {
+            self.nwpr.cn0_dbhz()
+        } else if self.m2m4.len() >= 20 {
+            self.m2m4.cn0_dbhz()
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// The lock indicators of an integration of `t` s, and the SNR-compensated ones the state machine
+    /// uses: E[I²−Q²]/E[I²+Q²] = cos 2φ·s/(1+s) and the FLI ratio carries (s/(1+s))², with s the
+    /// prompt SNR from the C/N0 estimate, so that one threshold means the same phase (frequency)
+    /// error at every C/N0 and integration time.
+    fn lock_indicators(&self, t: f64) -> LockIndicators {
+        let pli = ratio(self.nbd.value, self.nbp.value);
+        let fli = ratio(self.fld.value, self.flp.value);
+        let (pli_compensated, fli_compensated) = if self.cn0_dbhz.is_finite() {
+            let snr = 10f64.powf(self.cn0_dbhz / 10.0) * t;
+            let g = (1.0 + snr) / snr.max(1e-6);
+            ((pli * g).clamp(-1.0, 1.0), (fli * g * g).clamp(-1.0, 1.0))
+        } else {
+            (pli, fli)
+        };
+        LockIndicators {
+            pli,
+            fli,
+            pli_compensated,
+            fli_compensated,
+        }
     }
 }
 
