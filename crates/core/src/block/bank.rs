@@ -612,6 +612,146 @@ impl CombBins {
     }
 }
 
+/// One side of the transitions of a period's code, for the passes of `PeriodWork::fill_bins` beyond
+/// the first: the later side takes the samples after a transition at boundary m (chip m, fraction
+/// u_m + t·step), the earlier side those before it (chip m − 1, fraction step − u_m + t·step). The two
+/// sides differ only in these choices; [`SideGeometry::pass`] and [`SideGeometry::wrap`] are written once
+/// for both.
+trait Side {
+    /// The fraction of the side's first sample at a boundary of fraction `u`.
+    fn first_fraction(u: f64, step: f64) -> f64;
+    /// Whether the side's bins for a transition of sign `negative` are the negative half.
+    fn negative_half(negative: u32) -> bool;
+    /// The chip whose phasor turns the side's samples at boundary m.
+    fn chip(m: usize) -> usize;
+    /// The sample t steps into the side from boundary sample b.
+    fn sample(b: usize, t: usize) -> usize;
+    /// The boundary of the period from which the side of the cyclic transition c[1022] → c[0] starts
+    /// (0, the period's first sample, or 1023, one past its last), and the chip of its phasor.
+    const WRAP_BOUNDARY: usize;
+    const WRAP_CHIP: usize;
+}
+
+/// The samples after a transition.
+struct Later;
+/// The samples before a transition.
+struct Earlier;
+
+impl Side for Later {
+    #[inline(always)]
+    fn first_fraction(u: f64, _step: f64) -> f64 {
+        u
+    }
+    #[inline(always)]
+    fn negative_half(negative: u32) -> bool {
+        negative != 0
+    }
+    #[inline(always)]
+    fn chip(m: usize) -> usize {
+        m
+    }
+    #[inline(always)]
+    fn sample(b: usize, t: usize) -> usize {
+        b + t
+    }
+    const WRAP_BOUNDARY: usize = 0;
+    const WRAP_CHIP: usize = 0;
+}
+
+impl Side for Earlier {
+    #[inline(always)]
+    fn first_fraction(u: f64, step: f64) -> f64 {
+        step - u
+    }
+    #[inline(always)]
+    fn negative_half(negative: u32) -> bool {
+        negative == 0
+    }
+    #[inline(always)]
+    fn chip(m: usize) -> usize {
+        m - 1
+    }
+    #[inline(always)]
+    fn sample(b: usize, t: usize) -> usize {
+        b - 1 - t
+    }
+    const WRAP_BOUNDARY: usize = CA_CODE_LENGTH;
+    const WRAP_CHIP: usize = CA_CODE_LENGTH - 1;
+}
+
+/// What the passes of `fill_bins` read: a period's boundaries and fractions, its chips' phasors and
+/// the comb's bins (`half` bins a sign).
+struct SideGeometry<'a> {
+    bounds: &'a [u32],
+    fractions: &'a [f64],
+    phasors: &'a [ChipPhasor],
+    bins: &'a CombBins,
+    half: usize,
+    step: f64,
+}
+
+impl SideGeometry<'_> {
+    /// Pass t ≥ 1 of side `S` over the transitions listed in `list` (chip, sign): each adds its
+    /// sample t steps into the side, turned by its chip's phasor, to the bin of its fraction in `out`,
+    /// and stays on the list while the next sample's fraction is below the span. Returns how many
+    /// stay (kept at the front of `list`).
+    ///
+    /// # Safety
+    /// Every listed transition m must be in 1..=1022, with its side's sample t inside the period's
+    /// `sums` and its bin inside `out` (as `fill_bins` guarantees for a fraction below the span).
+    #[inline(always)]
+    unsafe fn pass<S: Side>(
+        &self,
+        list: &mut [(u32, u32)],
+        t: usize,
+        sums: &PairSums,
+        out: &mut [[Complex32; 2]],
+    ) -> usize {
+        let shift = t as f64 * self.step;
+        let span = self.bins.span;
+        let mut kept = 0;
+        for e in 0..list.len() {
+            let (m, negative) = unsafe { *list.get_unchecked(e) };
+            let (b, u) = unsafe {
+                (
+                    *self.bounds.get_unchecked(m as usize) as usize,
+                    *self.fractions.get_unchecked(m as usize),
+                )
+            };
+            let fraction = S::first_fraction(u, self.step) + shift;
+            let slot = self.bins.bin(fraction) + S::negative_half(negative) as usize * self.half;
+            unsafe {
+                self.phasors.get_unchecked(S::chip(m as usize)).add_turned(
+                    out.get_unchecked_mut(slot),
+                    sums.sample_unchecked(S::sample(b, t)),
+                );
+                *list.get_unchecked_mut(kept) = (m, negative);
+            }
+            kept += (fraction + self.step < span) as usize;
+        }
+        kept
+    }
+
+    /// Side `S` of the cyclic transition c[1022] → c[0] of a period of samples first..end: the
+    /// period's first samples (later side) or its last (earlier side), while their fraction is below
+    /// the span, added to the bins `out` (those of the transition's sign).
+    #[inline(always)]
+    fn wrap<S: Side>(&self, first: usize, end: usize, sums: &PairSums, out: &mut [[Complex32; 2]]) {
+        let phasor = &self.phasors[S::WRAP_CHIP];
+        let boundary = self.bounds[S::WRAP_BOUNDARY] as usize;
+        let mut fraction = S::first_fraction(self.fractions[S::WRAP_BOUNDARY], self.step);
+        let mut t = 0;
+        while fraction < self.bins.span && t < end - first {
+            // SAFETY: the side's samples t < end − first lie in first..end, inside the period's sums.
+            phasor.add_turned(&mut out[self.bins.bin(fraction)], unsafe {
+                sums.sample_unchecked(S::sample(boundary, t))
+            });
+            t += 1;
+            fraction += self.step;
+        }
+    }
+}
+
 /// The parameters of a period's chip geometry (see `PeriodWork::set_geometry`).
 struct Geometry {
     origin: u32,
@@ -845,10 +985,6 @@ impl PeriodWork {
             &mut self.earlier[..],
             &self.phasors[..],
         );
-        // bin += ρ·y for both streams.
-        let add =
-            |bin: &mut [Complex32; 2], rho: &ChipPhasor, y: [Complex32; 2]| rho.add_turned(bin, y);
-        let bin = |u: f64| bins.bin(u);
         let (bounds, fractions) = (&self.bounds[..], &self.fractions[..]);
         // Boundaries 1..=1022: sample b_m + t of chip m (later side, fraction u_m + t·step) and sample
         // b_m − 1 − t of chip m − 1 (earlier side, 1 − fraction = step − u_m + t·step), t = 0, 1, ...
@@ -904,51 +1040,25 @@ impl PeriodWork {
                 );
             }
         }
+        let geometry = SideGeometry {
+            bounds,
+            fractions,
+            phasors,
+            bins: &bins,
+            half,
+            step,
+        };
         let mut t = 1;
         while later_count > 0 || earlier_count > 0 {
-            let shift = t as f64 * step;
-            let mut kept = 0;
-            for e in 0..later_count {
-                let (m, negative) = unsafe { *later_next.get_unchecked(e) };
-                let (b, u) = unsafe {
-                    (
-                        *bounds.get_unchecked(m as usize) as usize,
-                        *fractions.get_unchecked(m as usize),
-                    )
-                };
-                let up = u + shift;
-                unsafe {
-                    add(
-                        later.get_unchecked_mut(bin(up) + negative as usize * half),
-                        phasors.get_unchecked(m as usize),
-                        sums.sample_unchecked(b + t),
-                    );
-                    *later_next.get_unchecked_mut(kept) = (m, negative);
-                }
-                kept += (up + step < span) as usize;
+            // SAFETY: the lists hold transitions m in 1..=1022 whose samples b_m + t (later side) and
+            // b_m − 1 − t (earlier side) lie in the period while their fractions stay below the span
+            // (see above).
+            unsafe {
+                later_count =
+                    geometry.pass::<Later>(&mut later_next[..later_count], t, sums, later);
+                earlier_count =
+                    geometry.pass::<Earlier>(&mut earlier_next[..earlier_count], t, sums, earlier);
             }
-            later_count = kept;
-            let mut kept = 0;
-            for e in 0..earlier_count {
-                let (m, negative) = unsafe { *earlier_next.get_unchecked(e) };
-                let (b, u) = unsafe {
-                    (
-                        *bounds.get_unchecked(m as usize) as usize,
-                        *fractions.get_unchecked(m as usize),
-                    )
-                };
-                let down = step - u + shift;
-                unsafe {
-                    add(
-                        earlier.get_unchecked_mut(bin(down) + (negative == 0) as usize * half),
-                        phasors.get_unchecked(m as usize - 1),
-                        sums.sample_unchecked(b - 1 - t),
-                    );
-                    *earlier_next.get_unchecked_mut(kept) = (m, negative);
-                }
-                kept += (down + step < span) as usize;
-            }
-            earlier_count = kept;
             t += 1;
         }
         self.later_list = later_next;
@@ -962,28 +1072,8 @@ impl PeriodWork {
                 (0, half)
             };
             let (first, end) = (bounds[0] as usize, bounds[CA_CODE_LENGTH] as usize);
-            let mut k = first;
-            let mut up = fractions[0];
-            while up < span && k < end {
-                // SAFETY: k < end ≤ n.
-                add(&mut later[later_slot + bin(up)], &phasors[0], unsafe {
-                    sums.sample_unchecked(k)
-                });
-                k += 1;
-                up += step;
-            }
-            let mut k = end;
-            let mut down = step - fractions[CA_CODE_LENGTH];
-            while down < span && k > first {
-                // SAFETY: first ≤ k − 1 < n.
-                add(
-                    &mut earlier[earlier_slot + bin(down)],
-                    &phasors[CA_CODE_LENGTH - 1],
-                    unsafe { sums.sample_unchecked(k - 1) },
-                );
-                k -= 1;
-                down += step;
-            }
+            geometry.wrap::<Later>(first, end, sums, &mut later[later_slot..]);
+            geometry.wrap::<Earlier>(first, end, sums, &mut earlier[earlier_slot..]);
         }
     }
 
