@@ -347,20 +347,9 @@ fn parabola_peak_offset(left: f64, centre: f64, right: f64) -> f64 {
     (0.5 * (left - right) / denominator).clamp(-0.5, 0.5)
 }
 
-/// Evaluate one PRN's finished surface: peak, noise floor, refinement, C/N0 and detection.
-fn evaluate_surface(
-    space: &SearchSpace,
-    config: &AcquisitionConfig,
-    plan: &BlockPlan,
-    bins: Vec<f64>,
-    surface: Vec<f32>,
-) -> AcquisitionResult {
-    let n = plan.samples_per_code;
-    let samples_per_chip = plan.fs_hz / CA_CHIP_RATE_CPS;
-    let window: Vec<bool> = (0..n)
-        .map(|lag| lag_in_window(space, lag, n, samples_per_chip))
-        .collect();
-    let lags_in_window = window.iter().filter(|&&w| w).count();
+/// The highest cell of a surface (rows of `n` code delays) among the delays in `window`: (Doppler
+/// bin, delay, value).
+fn surface_peak(surface: &[f32], n: usize, window: &[bool]) -> (usize, usize, f32) {
     let mut peak = (0usize, 0usize, f32::NEG_INFINITY);
     for (bin, row) in surface.chunks(n).enumerate() {
         for (lag, &value) in row.iter().enumerate() {
@@ -369,15 +358,24 @@ fn evaluate_surface(
             }
         }
     }
-    let (peak_bin, peak_lag, peak_value) = peak;
+    peak
+}
 
-    // Noise floor: the cells of the rows outside the peak's Doppler main lobe (|Δf| ≤ 1/T_coh), whose
-    // own code sidelobes would otherwise raise the floor and the variance of a strong signal's search;
-    // where every row lies inside the main lobe (a narrow assisted search), every cell farther than
-    // 1.5 chips from the peak delay.
+/// The noise floor (mean) and variance of the surface's noise cells: the cells of the rows outside
+/// the peak's Doppler main lobe (|Δf| ≤ 1/T_coh), whose own code sidelobes would otherwise raise the
+/// floor and the variance of a strong signal's search; where every row lies inside the main lobe (a
+/// narrow assisted search), every cell farther than 1.5 chips from the peak delay.
+fn noise_statistics(
+    surface: &[f32],
+    n: usize,
+    rows: usize,
+    (peak_bin, peak_lag): (usize, usize),
+    config: &AcquisitionConfig,
+    samples_per_chip: f64,
+) -> (f64, f64) {
     let main_lobe_bins =
         (1.0 / (config.coherent_ms as f64 * 1e-3 * config.doppler_step()) + 1e-9).floor() as usize;
-    let far_rows = (0..bins.len())
+    let far_rows = (0..rows)
         .filter(|bin| bin.abs_diff(peak_bin) > main_lobe_bins)
         .count();
     let exclusion = (1.5 * samples_per_chip).ceil() as usize;
@@ -399,20 +397,26 @@ fn evaluate_surface(
     let noise_floor = noise_sum / noise_count.max(1) as f64;
     let noise_variance =
         (noise_square_sum / noise_count.max(1) as f64 - noise_floor.powi(2)).max(0.0);
-    // The noise law: Gamma(K) for white noise; fewer degrees of freedom where the real noise has
-    // spurs or block-to-block correlation (never more than K, so never more optimistic).
-    let effective_noncoherent = detection::effective_shape(noise_floor, noise_variance)
-        .min(config.noncoherent as f64)
-        .max(0.5);
+    (noise_floor, noise_variance)
+}
 
+/// The peak's offsets between grid points: code delay (samples, from the triangle on √S of the peak
+/// and its neighbouring delays) and Doppler (bins, from the parabola through the neighbouring rows;
+/// 0 at the edge rows).
+fn peak_offsets(
+    surface: &[f32],
+    n: usize,
+    rows: usize,
+    (peak_bin, peak_lag): (usize, usize),
+) -> (f64, f64) {
     let at = |bin: usize, lag: usize| surface[bin * n + lag] as f64;
-    let centre = (peak_value as f64).sqrt();
+    let centre = at(peak_bin, peak_lag).sqrt();
     let code_offset = triangle_peak_offset(
         at(peak_bin, (peak_lag + n - 1) % n).sqrt(),
         centre,
         at(peak_bin, (peak_lag + 1) % n).sqrt(),
     );
-    let doppler_offset = if peak_bin > 0 && peak_bin + 1 < bins.len() {
+    let doppler_offset = if peak_bin > 0 && peak_bin + 1 < rows {
         parabola_peak_offset(
             at(peak_bin - 1, peak_lag).sqrt(),
             centre,
@@ -421,28 +425,74 @@ fn evaluate_surface(
     } else {
         0.0
     };
-    let step = config.doppler_step();
-    let doppler_hz = bins[peak_bin] + doppler_offset * step;
-    let code_phase_samples = (peak_lag as f64 + code_offset).rem_euclid(n as f64);
+    (code_offset, doppler_offset)
+}
 
-    // C/N0 from the coherent SNR at the peak, corrected for the residual code and Doppler offsets.
-    let coherent_s = config.coherent_ms as f64 * 1e-3;
-    let snr = (peak_value as f64 - noise_floor) / noise_floor;
-    let code_loss = (1.0 - code_offset.abs() / samples_per_chip)
+/// C/N0, dB-Hz, from the coherent SNR at the peak over the noise floor, corrected for the residual
+/// code offset (samples; triangle loss) and Doppler offset (bins of `step_hz`; sinc² loss); NaN
+/// where the peak is not above the floor.
+fn peak_cn0_dbhz(
+    peak_value: f64,
+    noise_floor: f64,
+    code_offset_samples: f64,
+    doppler_offset_bins: f64,
+    step_hz: f64,
+    coherent_s: f64,
+    samples_per_chip: f64,
+) -> f64 {
+    let snr = (peak_value - noise_floor) / noise_floor;
+    let code_loss = (1.0 - code_offset_samples.abs() / samples_per_chip)
         .max(0.05)
         .powi(2);
-    let x = std::f64::consts::PI * doppler_offset * step * coherent_s;
+    let x = std::f64::consts::PI * doppler_offset_bins * step_hz * coherent_s;
     let doppler_loss = if x.abs() < 1e-9 {
         1.0
     } else {
         (x.sin() / x).powi(2)
     };
-    let cn0_dbhz = if snr > 0.0 {
+    if snr > 0.0 {
         10.0 * (snr / (coherent_s * code_loss * doppler_loss)).log10()
     } else {
         f64::NAN
-    };
+    }
+}
 
+/// Evaluate one PRN's finished surface: peak, noise floor, refinement, C/N0 and detection.
+fn evaluate_surface(
+    space: &SearchSpace,
+    config: &AcquisitionConfig,
+    plan: &BlockPlan,
+    bins: Vec<f64>,
+    surface: Vec<f32>,
+) -> AcquisitionResult {
+    let n = plan.samples_per_code;
+    let samples_per_chip = plan.fs_hz / CA_CHIP_RATE_CPS;
+    let window: Vec<bool> = (0..n)
+        .map(|lag| lag_in_window(space, lag, n, samples_per_chip))
+        .collect();
+    let lags_in_window = window.iter().filter(|&&w| w).count();
+    let (peak_bin, peak_lag, peak_value) = surface_peak(&surface, n, &window);
+    let peak = (peak_bin, peak_lag);
+    let (noise_floor, noise_variance) =
+        noise_statistics(&surface, n, bins.len(), peak, config, samples_per_chip);
+    // The noise law: Gamma(K) for white noise; fewer degrees of freedom where the real noise has
+    // spurs or block-to-block correlation (never more than K, so never more optimistic).
+    let effective_noncoherent = detection::effective_shape(noise_floor, noise_variance)
+        .min(config.noncoherent as f64)
+        .max(0.5);
+    let (code_offset, doppler_offset) = peak_offsets(&surface, n, bins.len(), peak);
+    let step = config.doppler_step();
+    let doppler_hz = bins[peak_bin] + doppler_offset * step;
+    let code_phase_samples = (peak_lag as f64 + code_offset).rem_euclid(n as f64);
+    let cn0_dbhz = peak_cn0_dbhz(
+        peak_value as f64,
+        noise_floor,
+        code_offset,
+        doppler_offset,
+        step,
+        config.coherent_ms as f64 * 1e-3,
+        samples_per_chip,
+    );
     let cells = bins.len() * lags_in_window;
     let threshold =
         detection::metric_threshold(config.false_alarm_probability, cells, effective_noncoherent);
