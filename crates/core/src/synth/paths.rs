@@ -352,7 +352,9 @@ impl<'a> Prepared<'a> {
         Ok(())
     }
 
-    /// One segment [start.sample, stop.sample), written for samples lo..hi.
+    /// One segment [start.sample, stop.sample), written for samples lo..hi: the carrier and code
+    /// chords of the segment, then the samples by the fast path (fixed-point chip count, at most one
+    /// bit edge) where it covers the segment, else by the general path.
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     fn segment(
@@ -369,154 +371,243 @@ impl<'a> Prepared<'a> {
         table_im: &mut [f32; PHASOR_BLOCK],
     ) -> Result<(), String> {
         let inverse = 1.0 / length as f64;
-        let tau = std::f64::consts::TAU;
-        // Carrier: exact start phase, per-sample increment from the chord.
-        let phase0 = (start.sample as f64 * phase_per_sample_if).rem_euclid(1.0)
-            + start.carrier_cycles.rem_euclid(1.0);
-        let phase_step =
-            phase_per_sample_if + (stop.carrier_cycles - start.carrier_cycles) * inverse;
-        let step = Complex64::from_polar(1.0, tau * phase_step);
-        let mut power = Complex64::new(1.0, 0.0);
-        for j in 0..PHASOR_BLOCK {
-            table_re[j] = power.re as f32;
-            table_im[j] = power.im as f32;
-            power *= step;
+        let (block_phasor, block_step, first_block) = carrier_blocks(
+            start,
+            stop,
+            inverse,
+            lo,
+            phase_per_sample_if,
+            table_re,
+            table_im,
+        );
+        let work = SegmentWork {
+            start: start.sample,
+            lo,
+            hi,
+            first,
+            block_phasor,
+            block_step,
+            first_block,
+            chip_step: (stop.code_chips - start.code_chips) * inverse,
+            start_chips: start.code_chips,
+            amp0: start.amplitude,
+            amp_step: (stop.amplitude - start.amplitude) * inverse,
+            table_re,
+            table_im,
+        };
+        // The choice of path depends on the segment alone (not on lo..hi), so pieces equal the whole.
+        match self.fixed_point_code(&work, length) {
+            Some(code) => self.add_fast(&work, &code, out),
+            None => self.add_general(&work, out),
         }
-        let block_step = power; // S^PHASOR_BLOCK
-        let mut block_phasor = Complex64::from_polar(1.0, tau * phase0);
-        let first_block = ((lo - start.sample) as usize) / PHASOR_BLOCK;
-        for _ in 0..first_block {
-            block_phasor *= block_step;
-        }
-        // Code and bits: chord of the chip count.
-        let chip_step = (stop.code_chips - start.code_chips) * inverse;
-        let chip0 = start.code_chips.rem_euclid(CA_CODE_LENGTH as f64);
-        let t = self.track;
-        let since_origin = start.code_chips - t.bit_origin_chips;
+    }
+
+    /// The fast path's code state: the chip count in fixed point (40 fractional bits) indexes the
+    /// repeated code without a wrap, and the bit phase reaches at most one bit edge in the segment;
+    /// None where the segment's chord does not allow it (a chip count that decreases, runs past the
+    /// table or spans more than one bit edge).
+    fn fixed_point_code(&self, work: &SegmentWork, length: i64) -> Option<FixedPointCode> {
+        let chip0 = work.start_chips.rem_euclid(CA_CODE_LENGTH as f64);
+        let since_origin = work.start_chips - self.track.bit_origin_chips;
         let bit0_index = (since_origin / CHIPS_PER_BIT).floor();
         let bit_phase0 = (since_origin - bit0_index * CHIPS_PER_BIT).clamp(0.0, CHIPS_PER_BIT);
-        let bit0_index = bit0_index as i64;
-        // The choice of path depends on the segment alone (not on lo..hi), so pieces equal the whole.
-        // Fast path: the chip count in fixed point (40 fractional bits) indexes the repeated code
-        // without a wrap, and at most one bit edge falls in the segment, at a sample found once.
         let last_offset = (length - 1) as u64;
         let to_fixed = |x: f64| (x * FIXED_ONE as f64) as u64;
         let chip_fx = to_fixed(chip0);
-        let step_fx = if (0.0..1024.0).contains(&chip_step) {
-            to_fixed(chip_step)
+        let step_fx = if (0.0..1024.0).contains(&work.chip_step) {
+            to_fixed(work.chip_step)
         } else {
             u64::MAX
         };
         let bit_fx = to_fixed(bit_phase0);
         let bit_limit = CHIPS_PER_BIT as u64 * FIXED_ONE;
-        let span_fx = step_fx.checked_mul(last_offset);
-        let fast = match span_fx {
-            Some(span) => {
-                chip_fx
-                    .checked_add(span)
-                    .is_some_and(|v| v < (self.code.len() as u64 - 5) * FIXED_ONE)
-                    && bit_fx.checked_add(span).is_some_and(|v| v < 2 * bit_limit)
-            }
-            None => false,
-        };
-        let amp0 = start.amplitude;
-        let amp_step = (stop.amplitude - start.amplitude) * inverse;
-
-        if fast {
-            // First offset in the segment of the next data bit.
-            let edge = if bit_fx >= bit_limit {
-                0
-            } else if step_fx == 0 {
-                u64::MAX
-            } else {
-                (bit_limit - bit_fx).div_ceil(step_fx)
-            };
-            let (sign0, sign1) = if t.bits.is_empty() {
-                (1.0f32, 1.0f32)
-            } else {
-                let s0 = self.bit(bit0_index, lo)?;
-                let s1 = if edge <= (hi - 1 - start.sample) as u64 {
-                    self.bit(bit0_index + 1, hi - 1)?
-                } else {
-                    s0
-                };
-                (s0, s1)
-            };
-            let code = &self.code[..CODE_TABLE];
-            let (amp0, amp_step) = (amp0 as f32, amp_step as f32);
-            let mut gains = [0f32; PHASOR_BLOCK];
-            let mut i = (lo - start.sample) as usize; // offset within the segment
-            let mut block = first_block;
-            while start.sample + (i as i64) < hi {
-                let j0 = i - block * PHASOR_BLOCK;
-                let j1 = PHASOR_BLOCK.min((hi - start.sample) as usize - block * PHASOR_BLOCK);
-                let n = j1 - j0;
-                // Pass 1: the code chip of each sample (a table look-up).
-                let mut fx = chip_fx + i as u64 * step_fx;
-                for g in gains[..n].iter_mut() {
-                    *g = code[(fx >> FIXED_BITS) as usize & (CODE_TABLE - 1)];
-                    fx += step_fx;
-                }
-                // Pass 2: × data bit × amplitude × the carrier phasor P_b·T_j, accumulated; the
-                // block is split at the bit edge so that each part has one sign.
-                let (pr, pi) = (block_phasor.re as f32, block_phasor.im as f32);
-                let base = (start.sample + i as i64 - first) as usize;
-                let split = (edge.saturating_sub(i as u64)).min(n as u64) as usize;
-                let offset0 = i as f32;
-                for (range, sign) in [(0..split, sign0), (split..n, sign1)] {
-                    let dst = &mut out[base + range.start..base + range.end];
-                    let (tr, ti) = (
-                        &table_re[j0 + range.start..j0 + range.end],
-                        &table_im[j0 + range.start..j0 + range.end],
-                    );
-                    let (g, kf) = (&gains[range.clone()], &OFFSETS[range.clone()]);
-                    let (amp0, amp_step) = (amp0 * sign, amp_step * sign);
-                    for k in 0..dst.len() {
-                        let gain = g[k] * (amp0 + (offset0 + kf[k]) * amp_step);
-                        let re = pr * tr[k] - pi * ti[k];
-                        let im = pr * ti[k] + pi * tr[k];
-                        dst[k].re += re * gain;
-                        dst[k].im += im * gain;
-                    }
-                }
-                i += n;
-                block += 1;
-                block_phasor *= block_step;
-            }
+        let span = step_fx.checked_mul(last_offset)?;
+        let fits = chip_fx
+            .checked_add(span)
+            .is_some_and(|v| v < (self.code.len() as u64 - 5) * FIXED_ONE)
+            && bit_fx.checked_add(span).is_some_and(|v| v < 2 * bit_limit);
+        // First offset in the segment of the next data bit.
+        let edge = if bit_fx >= bit_limit {
+            0
+        } else if step_fx == 0 {
+            u64::MAX
         } else {
-            // General case (a chip count that decreases or spans a bit in a way the fast path does
-            // not cover): per-sample modulo and bit look-up.
-            let mut i = lo - start.sample;
-            let mut block = first_block;
-            while start.sample + i < hi {
-                let j0 = (i as usize) - block * PHASOR_BLOCK;
-                let j1 = PHASOR_BLOCK.min((hi - start.sample) as usize - block * PHASOR_BLOCK);
-                for j in j0..j1 {
-                    let offset = (block * PHASOR_BLOCK + j) as f64;
-                    let n = start.sample + offset as i64;
-                    let chips = start.code_chips + offset * chip_step;
-                    let chip =
-                        (chips.rem_euclid(CA_CODE_LENGTH as f64) as usize).min(CA_CODE_LENGTH - 1);
-                    let sign = if t.bits.is_empty() {
-                        1.0
-                    } else {
-                        self.bit(
-                            ((chips - t.bit_origin_chips) / CHIPS_PER_BIT).floor() as i64,
-                            n,
-                        )?
-                    };
-                    let level = self.code[chip] * sign * (amp0 + offset * amp_step) as f32;
-                    let p = block_phasor * Complex64::new(table_re[j] as f64, table_im[j] as f64);
-                    out[(n - first) as usize] +=
-                        Complex32::new(p.re as f32 * level, p.im as f32 * level);
-                }
-                i += (j1 - j0) as i64;
-                block += 1;
-                block_phasor *= block_step;
+            (bit_limit - bit_fx).div_ceil(step_fx)
+        };
+        fits.then_some(FixedPointCode {
+            chip_fx,
+            step_fx,
+            edge,
+            bit0_index: bit0_index as i64,
+        })
+    }
+
+    /// The fast path: per block of PHASOR_BLOCK samples, the code chips by table look-up, then ×
+    /// data bit × amplitude × the carrier phasor P_b·T_j, accumulated; the block is split at the bit
+    /// edge so that each part has one sign.
+    fn add_fast(
+        &self,
+        work: &SegmentWork,
+        fixed: &FixedPointCode,
+        out: &mut [Complex32],
+    ) -> Result<(), String> {
+        let (start, lo, hi) = (work.start, work.lo, work.hi);
+        let t = self.track;
+        let (sign0, sign1) = if t.bits.is_empty() {
+            (1.0f32, 1.0f32)
+        } else {
+            let s0 = self.bit(fixed.bit0_index, lo)?;
+            let s1 = if fixed.edge <= (hi - 1 - start) as u64 {
+                self.bit(fixed.bit0_index + 1, hi - 1)?
+            } else {
+                s0
+            };
+            (s0, s1)
+        };
+        let code = &self.code[..CODE_TABLE];
+        let (amp0, amp_step) = (work.amp0 as f32, work.amp_step as f32);
+        let mut gains = [0f32; PHASOR_BLOCK];
+        let mut block_phasor = work.block_phasor;
+        let mut i = (lo - start) as usize; // offset within the segment
+        let mut block = work.first_block;
+        while start + (i as i64) < hi {
+            let j0 = i - block * PHASOR_BLOCK;
+            let j1 = PHASOR_BLOCK.min((hi - start) as usize - block * PHASOR_BLOCK);
+            let n = j1 - j0;
+            // Pass 1: the code chip of each sample (a table look-up).
+            let mut fx = fixed.chip_fx + i as u64 * fixed.step_fx;
+            for g in gains[..n].iter_mut() {
+                *g = code[(fx >> FIXED_BITS) as usize & (CODE_TABLE - 1)];
+                fx += fixed.step_fx;
             }
+            // Pass 2: × data bit × amplitude × the carrier phasor, accumulated.
+            let (pr, pi) = (block_phasor.re as f32, block_phasor.im as f32);
+            let base = (start + i as i64 - work.first) as usize;
+            let split = (fixed.edge.saturating_sub(i as u64)).min(n as u64) as usize;
+            let offset0 = i as f32;
+            for (range, sign) in [(0..split, sign0), (split..n, sign1)] {
+                let dst = &mut out[base + range.start..base + range.end];
+                let (tr, ti) = (
+                    &work.table_re[j0 + range.start..j0 + range.end],
+                    &work.table_im[j0 + range.start..j0 + range.end],
+                );
+                let (g, kf) = (&gains[range.clone()], &OFFSETS[range.clone()]);
+                let (amp0, amp_step) = (amp0 * sign, amp_step * sign);
+                for k in 0..dst.len() {
+                    let gain = g[k] * (amp0 + (offset0 + kf[k]) * amp_step);
+                    let re = pr * tr[k] - pi * ti[k];
+                    let im = pr * ti[k] + pi * tr[k];
+                    dst[k].re += re * gain;
+                    dst[k].im += im * gain;
+                }
+            }
+            i += n;
+            block += 1;
+            block_phasor *= work.block_step;
         }
         Ok(())
     }
+
+    /// The general path (a chip count that decreases or spans a bit in a way the fast path does not
+    /// cover): per-sample modulo and bit look-up.
+    fn add_general(&self, work: &SegmentWork, out: &mut [Complex32]) -> Result<(), String> {
+        let (start, hi) = (work.start, work.hi);
+        let t = self.track;
+        let mut block_phasor = work.block_phasor;
+        let mut i = work.lo - start;
+        let mut block = work.first_block;
+        while start + i < hi {
+            let j0 = (i as usize) - block * PHASOR_BLOCK;
+            let j1 = PHASOR_BLOCK.min((hi - start) as usize - block * PHASOR_BLOCK);
+            for j in j0..j1 {
+                let offset = (block * PHASOR_BLOCK + j) as f64;
+                let n = start + offset as i64;
+                let chips = work.start_chips + offset * work.chip_step;
+                let chip =
+                    (chips.rem_euclid(CA_CODE_LENGTH as f64) as usize).min(CA_CODE_LENGTH - 1);
+                let sign = if t.bits.is_empty() {
+                    1.0
+                } else {
+                    self.bit(
+                        ((chips - t.bit_origin_chips) / CHIPS_PER_BIT).floor() as i64,
+                        n,
+                    )?
+                };
+                let level = self.code[chip] * sign * (work.amp0 + offset * work.amp_step) as f32;
+                let p =
+                    block_phasor * Complex64::new(work.table_re[j] as f64, work.table_im[j] as f64);
+                out[(n - work.first) as usize] +=
+                    Complex32::new(p.re as f32 * level, p.im as f32 * level);
+            }
+            i += (j1 - j0) as i64;
+            block += 1;
+            block_phasor *= work.block_step;
+        }
+        Ok(())
+    }
+}
+
+/// What the two paths of `Prepared::segment` share: the segment's first sample `start`, the samples
+/// lo..hi written into the output that begins at sample `first`, the carrier (the phasor P_b of block
+/// `first_block`, the block step S^PHASOR_BLOCK and the per-sample tables T_j), and the chords of the
+/// chip count and the amplitude.
+struct SegmentWork<'a> {
+    start: i64,
+    lo: i64,
+    hi: i64,
+    first: i64,
+    block_phasor: Complex64,
+    block_step: Complex64,
+    first_block: usize,
+    chip_step: f64,
+    start_chips: f64,
+    amp0: f64,
+    amp_step: f64,
+    table_re: &'a [f32; PHASOR_BLOCK],
+    table_im: &'a [f32; PHASOR_BLOCK],
+}
+
+/// The fast path's code state (see `Prepared::fixed_point_code`): the chip count at the segment's
+/// start and its step, 40-bit fixed point; the first offset of the next data bit; the data bit at the
+/// start.
+struct FixedPointCode {
+    chip_fx: u64,
+    step_fx: u64,
+    edge: u64,
+    bit0_index: i64,
+}
+
+/// The carrier of a segment: the exact phase at its first sample and the per-sample step of the
+/// chord, as the tables T_j = S^j (j < PHASOR_BLOCK) of the step phasor S, the block step
+/// S^PHASOR_BLOCK, and the phasor P_b of the block that holds sample `lo`, its index b.
+#[allow(clippy::too_many_arguments)]
+fn carrier_blocks(
+    start: &Node,
+    stop: &Node,
+    inverse: f64,
+    lo: i64,
+    phase_per_sample_if: f64,
+    table_re: &mut [f32; PHASOR_BLOCK],
+    table_im: &mut [f32; PHASOR_BLOCK],
+) -> (Complex64, Complex64, usize) {
+    let tau = std::f64::consts::TAU;
+    let phase0 = (start.sample as f64 * phase_per_sample_if).rem_euclid(1.0)
+        + start.carrier_cycles.rem_euclid(1.0);
+    let phase_step = phase_per_sample_if + (stop.carrier_cycles - start.carrier_cycles) * inverse;
+    let step = Complex64::from_polar(1.0, tau * phase_step);
+    let mut power = Complex64::new(1.0, 0.0);
+    for j in 0..PHASOR_BLOCK {
+        table_re[j] = power.re as f32;
+        table_im[j] = power.im as f32;
+        power *= step;
+    }
+    let block_step = power; // S^PHASOR_BLOCK
+    let mut block_phasor = Complex64::from_polar(1.0, tau * phase0);
+    let first_block = ((lo - start.sample) as usize) / PHASOR_BLOCK;
+    for _ in 0..first_block {
+        block_phasor *= block_step;
+    }
+    (block_phasor, block_step, first_block)
 }
 
 /// Half the bits of the noise's uniform angle (the angle has 2^20 values).
