@@ -271,7 +271,7 @@ fn block_search<'py>(
 /// block_find_peaks(grids) -> dict of doppler_index, code_index (uint64), energy, doppler_fraction,
 /// code_fraction (float64) and on_edge (bool), each an array with one element per grid of a blocks ×
 /// dopplers × offsets float32 array: the maximum of each grid and its parabolic refinement in grid
-/// steps (`indoorgnss_core::block::search::find_peak`).
+/// steps (`indoorgnss_core::block::search::find_peak`). The GIL is released meanwhile.
 #[pyfunction]
 fn block_find_peaks<'py>(
     py: Python<'py>,
@@ -286,11 +286,13 @@ fn block_find_peaks<'py>(
             shape[1], shape[2]
         )));
     }
-    let peaks = data
-        .chunks_exact(cells.max(1))
-        .take(shape[0])
-        .map(|grid| find_peak(grid, shape[1], shape[2]))
-        .collect::<Result<Vec<_>, _>>()
+    let peaks = py
+        .detach(|| {
+            data.chunks_exact(cells.max(1))
+                .take(shape[0])
+                .map(|grid| find_peak(grid, shape[1], shape[2]))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .map_err(configuration_error)?;
     let result = PyDict::new(py);
     macro_rules! column {
