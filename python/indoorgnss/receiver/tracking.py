@@ -110,7 +110,7 @@ def new_channel(
         return _core.TrackingChannel(
             int(prn), float(fs_hz), float(if_hz), float(doppler_hz), float(code_phase_chips), config.to_core()
         )
-    except (ValueError, KeyError) as error:
+    except ConfigurationError as error:
         raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
 
 
@@ -323,7 +323,7 @@ def _process_block(prn: int, run: _ChannelRun, block: np.ndarray, first: int) ->
     channel = run.channel
     try:
         out = channel.process(block, first)
-    except ValueError as error:
+    except ConfigurationError as error:
         raise ConfigurationError(f"tracking PRN {prn}: {error}") from None
     run.outputs.append(out)
     anchor = _last_lock(out)
