@@ -6,7 +6,7 @@ import json
 
 import click
 
-from indoorgnss.cli.options import if_input_options, parse_prn_list, record_default
+from indoorgnss.cli.options import if_input_options, open_if_input, parse_prn_list, record_default
 from indoorgnss.cli.tables import acquisition_table, print_table
 from indoorgnss.receiver.acquisition import AcquisitionSettings
 
@@ -92,7 +92,6 @@ def acquire(
     The output gives per PRN: detected, Doppler (Hz), code delay (chips after the first sample at which a
     code epoch begins), C/N0 (dB-Hz), the peak-to-noise-floor metric and its threshold.
     """
-    from indoorgnss.io.ifdata import open_if
     from indoorgnss.receiver.acquisition import acquire_source
 
     prns = parse_prn_list(prn_list)
@@ -103,15 +102,7 @@ def acquire(
         doppler_step_hz=doppler_step_hz,
         false_alarm_probability=false_alarm_probability,
     )
-    source = open_if(
-        path,
-        fs_hz=fs_hz,
-        if_hz=if_hz,
-        sample_format=sample_format,
-        conjugate=conjugate,
-        metadata=metadata,
-        stream=stream_id,
-    )
+    source = open_if_input(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate)
     results = acquire_source(source, prns, settings, start_s=start_s)
     if as_json:
         click.echo(json.dumps([r.to_record() for r in results], indent=1))

@@ -81,3 +81,18 @@ def if_input_options(function):
     for option in reversed(options):
         function = option(function)
     return function
+
+
+def open_if_input(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate):
+    """The IfSource of the recording PATH as the options of `if_input_options` describe it."""
+    from indoorgnss.io.ifdata import open_if
+
+    return open_if(
+        path,
+        fs_hz=fs_hz,
+        if_hz=if_hz,
+        sample_format=sample_format,
+        conjugate=conjugate,
+        metadata=metadata,
+        stream=stream_id,
+    )

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from indoorgnss.cli.options import enum_choices, if_input_options, record_default
+from indoorgnss.cli.options import enum_choices, if_input_options, open_if_input, record_default
 from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
 from indoorgnss.runs.receiver import DEFAULT_OBSERVATION_RATE_HZ
 
@@ -66,21 +66,12 @@ def track(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from indoorgnss.io.ifdata import open_if
     from indoorgnss.io.rinex_nav import read_rinex_nav
     from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
     from indoorgnss.positioning.wls import SolverConfig
     from indoorgnss.runs.receiver import run_receiver
 
-    source = open_if(
-        path,
-        fs_hz=fs_hz,
-        if_hz=if_hz,
-        sample_format=sample_format,
-        conjugate=conjugate,
-        metadata=metadata,
-        stream=stream_id,
-    )
+    source = open_if_input(path, metadata, stream_id, fs_hz, if_hz, sample_format, conjugate)
     navigation = read_rinex_nav(nav_path) if nav_path else None
     solver = SolverConfig(weighting=WeightingConfig(model=WeightingModel(weighting)), cn0_mask_dbhz=None)
     out = Path(out_dir)
