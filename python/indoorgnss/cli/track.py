@@ -67,7 +67,6 @@ def track(
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from indoorgnss.io.rinex_nav import read_rinex_nav
-    from indoorgnss.positioning.weighting import WeightingConfig, WeightingModel
     from indoorgnss.positioning.wls import SolverConfig
     from indoorgnss.runs.receiver import run_receiver
 

@@ -58,6 +58,14 @@ L1_CYCLES_PER_CA_CHIP = 1540
 CA_CHIPS_PER_L1_CYCLE = CA_CHIP_RATE_CPS / GPS_L1_HZ
 """Code drift, chips, per cycle of L1 carrier Doppler (1/1540): what carrier aiding of the code uses."""
 
+
+def ca_code_rate_cps(doppler_hz):
+    """The C/A code rate, chips/s, of a signal received with L1 carrier Doppler `doppler_hz` (Hz, float or
+    array): code and carrier come from one clock, so the code rate scales with the carrier frequency
+    (IS-GPS-200 3.3.1.1): CA_CHIP_RATE_CPS·(1 + doppler_hz/GPS_L1_HZ)."""
+    return CA_CHIP_RATE_CPS * (1.0 + doppler_hz / GPS_L1_HZ)
+
+
 CA_MAIN_LOBE_HZ = 2 * CA_CHIP_RATE_CPS
 """Null-to-null width of the main lobe of the C/A code's spectrum, Hz (2 x the chipping rate): the least
 complex sampling rate that holds it."""

@@ -27,7 +27,7 @@ import pandas as pd
 
 from indoorgnss import _core
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import CA_CHIP_M, CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
+from indoorgnss.gnss.constants import CA_CHIP_M, CA_CODE_LENGTH_CHIPS, ca_code_rate_cps
 from indoorgnss.io.schema import BLOCK_ESTIMATES, check_table
 from indoorgnss.io.sources import SampleSource
 from indoorgnss.receiver.tracking import STATE_LOST
@@ -239,7 +239,7 @@ def replica_open_loop(
 ) -> Replica:
     """A constant-Doppler replica from an acquisition (code delay in chips after sample 0, as acquisition
     reports it), for recordings too short to track: segments of `segment_s` starting at code epochs."""
-    rate = CA_CHIP_RATE_CPS * (1 + doppler_hz / GPS_L1_HZ)
+    rate = ca_code_rate_cps(doppler_hz)
     step = rate / fs_hz
     period = CA_CODE_LENGTH_CHIPS / step
     per_segment = max(1, int(segment_s * 1e3))

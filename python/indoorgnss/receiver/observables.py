@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from indoorgnss.gnss.constants import CA_CODE_PERIOD_S, CA_CODE_PERIODS_PER_BIT, SPEED_OF_LIGHT_MPS
+from indoorgnss.io.observations import empty_observation_table
 from indoorgnss.io.schema import OBSERVATIONS, check_table
 from indoorgnss.receiver.navigation import Subframe, find_subframes
 from indoorgnss.receiver.tracking import STATE_PLL
@@ -90,7 +91,7 @@ def observables(
     timed = {prn: (t, tracks[prn]) for prn, (t, sync) in synchronized.items() if sync is not None}
     epochs = observation_epochs({prn: t for prn, (t, _) in timed.items()}, rate_hz)
     if not timed or epochs.size == 0:
-        return pd.DataFrame(columns=list(OBSERVATIONS.required_names))
+        return empty_observation_table()
     # The receiver clock: the first epoch's latest transmit time plus the nominal flight time.
     latest = max(
         np.interp(epochs[0], t["time_s"], t["transmit_tow_s"])

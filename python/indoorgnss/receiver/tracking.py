@@ -23,7 +23,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, CA_CHIPS_PER_L1_CYCLE, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
+from indoorgnss.gnss.constants import (
+    CA_CHIPS_PER_L1_CYCLE,
+    CA_CODE_LENGTH_CHIPS,
+    ca_code_rate_cps,
+)
 from indoorgnss.io.sources import SampleSource
 
 if TYPE_CHECKING:
@@ -213,7 +217,7 @@ def reacquisition_window(
     from indoorgnss.receiver.acquisition import AssistWindow
 
     at, phase, doppler = anchor
-    rate = CA_CHIP_RATE_CPS * (1.0 + doppler / GPS_L1_HZ)
+    rate = ca_code_rate_cps(doppler)
     outage_s = max(0.0, (sample - at) / fs_hz)
     delay = float(np.mod(-(phase + (sample - at) * rate / fs_hz), CA_CODE_LENGTH_CHIPS))
     doppler_hw = min(

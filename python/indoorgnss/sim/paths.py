@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from indoorgnss.errors import ConfigurationError
-from indoorgnss.gnss.constants import CA_CHIP_RATE_CPS, CA_CODE_LENGTH_CHIPS, GPS_L1_HZ
+from indoorgnss.gnss.constants import CA_CODE_LENGTH_CHIPS, ca_code_rate_cps
 
 DEFAULT_TARGET_RMS = {16: 1000.0, 8: 8.0}
 """Default RMS of the quantized complex samples, sqrt(mean(I² + Q²)), in LSB."""
@@ -79,10 +79,6 @@ class PathTrack:
         return self.t0_s + (self.code_chips.size - 1) * self.dt_s
 
 
-def _code_rate_cps(doppler_hz: float) -> float:
-    return CA_CHIP_RATE_CPS * (1.0 + doppler_hz / GPS_L1_HZ)
-
-
 def constant_doppler_track(
     prn: int,
     doppler_hz: float,
@@ -100,7 +96,7 @@ def constant_doppler_track(
     t = np.arange(epochs) * dt_s
     return PathTrack(
         prn=prn,
-        code_chips=_code_rate_cps(doppler_hz) * t - code_delay_chips,
+        code_chips=ca_code_rate_cps(doppler_hz) * t - code_delay_chips,
         carrier_cycles=doppler_hz * t + carrier_phase_cycles,
         amplitude=np.full(epochs, amplitude, dtype=np.float32),
         t0_s=t0_s,
