@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -153,19 +154,8 @@ class IfSource(SampleSource):
         """``count`` samples from sample ``start`` as they are recorded, an int16 array of shape (count, 2)
         (I, Q) viewing the file without a copy, when the stream is int16-iq and needs no sign change; None
         otherwise (use ``read_samples``)."""
-        f = self.sample_format
-        layout = (
-            f.chunk_bytes,
-            f.word_bytes,
-            f.little_endian,
-            f.samples_per_chunk,
-            f.bit_offset,
-            f.quantization_bits,
-            f.is_complex,
-            f.encoding,
-            f.reversed,
-        )
-        if layout != (4, 2, True, 1, 0, 16, True, "TC", False) or self.conjugate or self.negate:
+        int16_iq = SAMPLE_FORMATS["int16-iq"]
+        if replace(self.sample_format, name=int16_iq.name) != int16_iq or self.conjugate or self.negate:
             return None
         if start < 0 or count < 0 or start + count > self.sample_count:
             raise ConfigurationError(

@@ -30,7 +30,7 @@ def observation_table(columns: dict | pd.DataFrame, source: str = "observations"
     columns first with their dtypes, rows sorted by time then PRN. ``source`` names the data in errors."""
     frame = pd.DataFrame(columns).copy() if not isinstance(columns, pd.DataFrame) else columns.copy()
     check_table(frame, OBSERVATIONS, types=False, source=source)
-    frame = check_table(frame.astype(OBSERVATIONS.dtypes()), OBSERVATIONS, order=True, source=source)
+    frame = check_table(frame.astype(OBSERVATIONS.dtypes()), OBSERVATIONS, order=True, types=False, source=source)
     return frame.sort_values(list(OBSERVATIONS.key), kind="stable").reset_index(drop=True)
 
 
